@@ -19,6 +19,8 @@ first, so a misspelt key fails with a message naming it.
 - ``progress.csv``       the SB3 training log (losses, rollout statistics)
 - ``vecnormalize.pkl``   the observation/reward normalisation statistics, when ``normalize`` is on
 - ``eval.json``          the final deterministic evaluation (see evaluate.py) and the training wall time
+- ``learning_curve.csv`` one row per training episode: steps so far, return, length, RMS tracking error, RMS
+                         elevator rate and how it ended (exploration noise on)
 """
 
 from __future__ import annotations
@@ -90,6 +92,44 @@ def build_vec_env(
         venv = make_native_vec_env(env_id, env_options, n_envs)
         return VecMonitor(venv, filename=None if monitor_dir is None else str(monitor_dir / "vec"))
     raise ConfigError(f"vec_env {kind!r}: choose one of {', '.join(VEC_ENV_KINDS)}")
+
+
+CURVE_FIELDS = ("timesteps", "return", "length", "rms_error", "rms_elevator_rate_deg_s", "end")
+
+
+class _CurveCallback:
+    """Writes ``learning_curve.csv``: one row per finished training episode (exploration on) with the step count
+    at its end, its return and length (the Monitor's ``info["episode"]``), the task's RMS tracking error and RMS
+    elevator rate (the env's final ``info["episode_metrics"]``) and how it ended. Constructed lazily (SB3)."""
+
+    @staticmethod
+    def create(path: Path):
+        import csv
+
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        class CurveCallback(BaseCallback):
+            def _on_training_start(self) -> None:
+                self._file = path.open("w", newline="")
+                self._writer = csv.writer(self._file)
+                self._writer.writerow(CURVE_FIELDS)
+
+            def _on_step(self) -> bool:
+                for info in self.locals.get("infos", ()):
+                    ep = info.get("episode")
+                    if ep is None:
+                        continue
+                    m = info.get("episode_metrics", {})
+                    rms = next((v for k, v in m.items() if k.startswith("rms_error")), float("nan"))
+                    end = info.get("terminated_reason") or ("truncated" if info.get("TimeLimit.truncated") else "")
+                    self._writer.writerow([self.num_timesteps, f"{ep['r']:.6g}", int(ep["l"]), f"{rms:.6g}",
+                                           f"{m.get('rms_elevator_rate_deg_s', float('nan')):.6g}", end])
+                return True
+
+            def _on_training_end(self) -> None:
+                self._file.close()
+
+        return CurveCallback()
 
 
 class _TqdmCallback:
@@ -180,7 +220,12 @@ def train(run: Mapping[str, Any], out_dir: Path, progress: bool = False, verbose
         raise ConfigError(f"{run['algo']} hyperparameters: {exc}") from None
     logger = configure(str(out_dir), ["csv"] + (["stdout"] if verbose else []))
     model.set_logger(logger)
-    callback = _TqdmCallback.create(run["total_timesteps"]) if progress else None
+    from stable_baselines3.common.callbacks import CallbackList
+
+    callbacks = [_CurveCallback.create(out_dir / "learning_curve.csv")]
+    if progress:
+        callbacks.append(_TqdmCallback.create(run["total_timesteps"]))
+    callback = CallbackList(callbacks)
 
     t0 = time.perf_counter()
     try:
@@ -261,7 +306,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"evaluation over {e['episodes_run']} episodes: return {e['mean_return']:.2f} ± {e['std_return']:.2f}"
             + ("" if rms is None else f", {e['rms_metric']} {rms:.4g}")
         )
-    print(f"wrote {out_dir / 'model.zip'}, config.yml, monitor/, progress.csv, eval.json")
+    print(f"wrote {out_dir / 'model.zip'}, config.yml, monitor/, progress.csv, learning_curve.csv, eval.json")
     return 0
 
 

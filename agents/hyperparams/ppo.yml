@@ -48,6 +48,13 @@ SDM/PlungeTrack-v0:
   n_timesteps: 500000
   gamma: 0.995
 
+SDM/AlphaTrack-v0:
+  # angle-of-attack captures to 25 deg: the same short-period time scale as PitchTrack (gamma 0.99, a 2 s horizon
+  # over the 0.5 s preview), but a larger state space to cover (alpha -10..30 deg, vortex breakdown, Mach bleeding
+  # in the pulls), so a longer budget
+  n_timesteps: 1000000
+  gamma: 0.99
+
 # the rl-zoo tuned values, kept to check the pipeline against a known result
 Pendulum-v1:
   n_envs: 4

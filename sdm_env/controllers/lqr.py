@@ -26,10 +26,17 @@ pressure over the current one (control power scales with q-bar, and the speed bl
 
 with alpha_ref the command of the next agent step (the one the step is scored against) and alpha_ref' its rate
 (central difference of the reference profile): a moving command needs that much more pitch rate.
+
+Design model (``design_model``): by default both designs use the model the environment flies. With
+``design_model="quasi_steady"`` the design is made on the quasi-steady linearisation (the same trim, the ROM lag
+states frozen: the steady coefficients plus the tables' damping terms) and the law feeds back the rigid states
+only, whatever model the environment flies. Flying such a design on ``aero_model="indicial"`` answers how a
+controller designed without unsteady aerodynamics copes with it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -39,7 +46,28 @@ from sdm_env.controllers.base import Controller, action_from_elevator, action_fr
 from sdm_env.dynamics.core import IDE, IH, IQ, ITH, ITHRUST, IU, IW, IX, N_RIGID, derivatives
 from sdm_env.dynamics.trim import linearise
 
-__all__ = ["LQRController", "AlphaScheduledLQR", "pull_up_point"]
+__all__ = ["LQRController", "AlphaScheduledLQR", "pull_up_point", "DESIGN_MODELS"]
+
+DESIGN_MODELS = (None, "indicial", "quasi_steady")
+
+
+def _check_design_model(design_model):
+    if design_model not in DESIGN_MODELS:
+        raise ValueError(f"design_model must be one of {DESIGN_MODELS} (None: the model the environment flies), "
+                         f"got {design_model!r}")
+    return design_model
+
+
+def _design_aircraft(env, design_model):
+    """The aircraft parameters of the design model and whether its ROM lags are dynamic states."""
+    p = env.params.aircraft
+    model = design_model or env.config.aero_model
+    if model == "indicial" and env.config.aero_model != "indicial":
+        raise ValueError("design_model='indicial' needs an environment with aero_model='indicial' (the quasi-steady "
+                         "environment has no lag dynamics to design on)")
+    if model != p.aero_model:
+        p = dataclasses.replace(p, aero_model=model)
+    return p, model == "indicial"
 
 
 class LQRController(Controller):
@@ -49,15 +77,19 @@ class LQRController(Controller):
         theta_weight_deg, q_weight_deg_s, h_weight_m, u_weight_ms, integral_weight: state-error scales (Bryson's
             rule: weight 1/scale^2); elevator_weight_deg, throttle_weight: input scales.
         alpha_options: keyword arguments of :class:`AlphaScheduledLQR`, the design used for AlphaTrack.
+        design_model: ``None`` (the environment's own model), ``"indicial"`` or ``"quasi_steady"`` (see the module
+            docstring); also passed to the AlphaTrack design unless ``alpha_options`` names it.
     """
 
     name = "lqr"
 
     def __init__(self, theta_weight_deg: float = 1.0, q_weight_deg_s: float = 10.0, h_weight_m: float = 3.0,
                  u_weight_ms: float = 2.0, integral_weight: float = 1.0, elevator_weight_deg: float = 3.0,
-                 throttle_weight: float = 0.1, alpha_options: dict | None = None) -> None:
+                 throttle_weight: float = 0.1, alpha_options: dict | None = None,
+                 design_model: str | None = None) -> None:
         super().__init__()
-        self.alpha_options = dict(alpha_options or {})
+        self.design_model = _check_design_model(design_model)
+        self.alpha_options = {"design_model": design_model, **dict(alpha_options or {})}
         self._alpha: AlphaScheduledLQR | None = None
         self.w = dict(theta=math.radians(theta_weight_deg), q=math.radians(q_weight_deg_s), h=h_weight_m,
                       u=u_weight_ms, z=integral_weight, de=math.radians(elevator_weight_deg), thr=throttle_weight)
@@ -76,7 +108,8 @@ class LQRController(Controller):
         self.dt = 1.0 / u.config.agent_rate
         self.n_act = int(u.action_space.shape[0])
         self.limit = float(u.elevator_limit)
-        lin, dynamic = u.linearisation()  # at the episode's trim; frozen states (quasi-steady lags) left out
+        # at the episode's trim; frozen states (quasi-steady lags) left out
+        lin, dynamic = u.linearisation(self.design_model)
         self.x_trim = lin.state.copy()
         self.u_trim = lin.control.copy()
         keep = [j for j in dynamic if j != IX]
@@ -180,6 +213,9 @@ class AlphaScheduledLQR(Controller):
         n_schedule: number of design points over alpha.
         rate_feedforward: fraction of the command's rate added to the pitch-rate reference (1 would be right if
             the flight path did not turn; the pull or push turns it, so half is used).
+        design_model: ``None`` (the environment's own model), ``"indicial"`` or ``"quasi_steady"`` (module
+            docstring): with ``"quasi_steady"`` the pull-ups are solved and linearised on the quasi-steady model
+            and the ROM lags are not fed back.
 
     The scales were chosen on the sdm-f16 database (M 0.3-0.5, seeds 0-3): a tighter pitch-rate weight (3 deg/s
     against PitchTrack's 10) keeps the fast alpha swings from saturating the elevator (rate limit 60 deg/s) and
@@ -189,8 +225,10 @@ class AlphaScheduledLQR(Controller):
     name = "lqr"
 
     def __init__(self, alpha_weight_deg: float = 1.5, q_weight_deg_s: float = 3.0, integral_weight: float = 2.0,
-                 elevator_weight_deg: float = 3.0, n_schedule: int = 9, rate_feedforward: float = 0.5) -> None:
+                 elevator_weight_deg: float = 3.0, n_schedule: int = 9, rate_feedforward: float = 0.5,
+                 design_model: str | None = None) -> None:
         super().__init__()
+        self.design_model = _check_design_model(design_model)
         self.rate_feedforward = float(rate_feedforward)
         self.scales = (math.radians(alpha_weight_deg), math.radians(q_weight_deg_s),
                        math.radians(integral_weight), math.radians(elevator_weight_deg))
@@ -212,7 +250,8 @@ class AlphaScheduledLQR(Controller):
         x_trim = u.state
         a_trim = math.atan2(x_trim[IW], x_trim[IU])
         n_lag = p.aero.n_lag
-        lags = list(range(N_RIGID, N_RIGID + n_lag)) if u.config.aero_model == "indicial" else []
+        aircraft, rom = _design_aircraft(u, self.design_model)
+        lags = list(range(N_RIGID, N_RIGID + n_lag)) if rom else []
         self.keep = [IW, IQ, IDE] + lags
         margin = math.radians(1.0)
         lo = max(p.aero.alpha_min + margin, a_trim - math.radians(6.0))
@@ -224,9 +263,9 @@ class AlphaScheduledLQR(Controller):
         de_guess = self.de_trim
         for a in self.alphas:
             x_op, de_op = pull_up_point(float(a), self.V0, float(trim["altitude"]), float(x_trim[ITHRUST]),
-                                        p.aircraft, p.aero.tables, n_lag, de0=de_guess)
+                                        aircraft, p.aero.tables, n_lag, de0=de_guess)
             de_guess = de_op
-            lin = linearise(x_op, np.array([de_op, self.thr_trim]), p.aircraft, p.aero.tables)
+            lin = linearise(x_op, np.array([de_op, self.thr_trim]), aircraft, p.aero.tables)
             A = lin.A[np.ix_(self.keep, self.keep)]
             B = lin.B[self.keep, :1]
             Aa = np.zeros((n + 1, n + 1))

@@ -206,19 +206,31 @@ class TrackingEnv(gym.Env):
         """Elevator position limit [rad] (action +-1 maps to +-this limit)."""
         return float(self.params.aircraft.actuator_limit)
 
-    def linearisation(self):
+    def linearisation(self, aero_model: str | None = None):
         """The linear model (:class:`sdm_env.dynamics.trim.LinearModel`) of the aircraft at the episode's trim,
         with ``dynamic_states``: the indices of the states that evolve (the ROM lag states are frozen with
-        ``aero_model="quasi_steady"``)."""
+        ``aero_model="quasi_steady"``).
+
+        ``aero_model``: ``None`` (the model this environment flies) or ``"quasi_steady"``: the quasi-steady model at
+        the same trim, e.g. to design a controller without the unsteady aerodynamics and fly it on them."""
+        import dataclasses
+
         from sdm_env.dynamics.trim import linearise
 
         if self._state is None:
             raise RuntimeError("call reset() before linearisation()")
+        model = self.config.aero_model if aero_model is None else aero_model
+        if model not in ("indicial", "quasi_steady"):
+            raise ValueError(f"linearisation: aero_model must be None, 'indicial' or 'quasi_steady', got {aero_model!r}")
+        if model == "indicial" and self.config.aero_model != "indicial":
+            raise ValueError("linearisation: aero_model='indicial' needs an environment that flies the indicial model")
+        aircraft = self.params.aircraft
+        if model != aircraft.aero_model:
+            aircraft = dataclasses.replace(aircraft, aero_model=model)
         x0 = self._trim_x.copy()
         ep = F.EP.unpack(self._state.ep[0])
-        lin = linearise(x0, np.array([ep["elevator"], ep["throttle"]]), self.params.aircraft,
-                        self.params.aero.tables)
-        n_dyn = x0.size if self.config.aero_model == "indicial" else N_RIGID
+        lin = linearise(x0, np.array([ep["elevator"], ep["throttle"]]), aircraft, self.params.aero.tables)
+        n_dyn = x0.size if model == "indicial" else N_RIGID
         return lin, tuple(range(n_dyn))
 
 

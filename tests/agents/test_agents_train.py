@@ -63,6 +63,18 @@ def test_run_folder_holds_model_config_monitor_log_and_evaluation(run_dir):
     assert 36 <= len(rows) <= 160, len(rows)
     assert all(int(r["l"]) <= 100 for r in rows) and sum(int(r["l"]) == 100 for r in rows) >= 1
 
+    # the learning curve: one row per finished training episode, the same episodes as the monitor files
+    curve = list(csv.DictReader((run_dir / "learning_curve.csv").read_text().splitlines()))
+    assert len(curve) == len(rows)
+    # (6 significant digits against the monitor's 6 decimals)
+    assert sorted(float(c["return"]) for c in curve) == pytest.approx(sorted(float(r["r"]) for r in rows),
+                                                                       rel=1e-5, abs=1e-5)
+    steps = [int(c["timesteps"]) for c in curve]
+    assert steps == sorted(steps) and 0 < steps[-1] <= 4096
+    assert all(0.0 < float(c["rms_error"]) < 90.0 and float(c["rms_elevator_rate_deg_s"]) >= 0.0 for c in curve)
+    assert {c["end"] for c in curve} <= {"truncated", "alpha", "mach_low", "mach_high", "altitude_low",
+                                         "altitude_high", "non_finite"}
+
     progress = list(csv.DictReader((run_dir / "progress.csv").read_text().splitlines()))
     assert len(progress) == 4 and int(progress[-1]["time/total_timesteps"]) == 4096  # 4 updates of 4 x 256
 

@@ -50,3 +50,44 @@ def test_random_controller_is_seeded():
     a, _ = fly_episode("SDM/PlungeTrack-v0", "random", 0.5, seed=3, episode_duration=1.0)
     b, _ = fly_episode("SDM/PlungeTrack-v0", "random", 0.5, seed=3, episode_duration=1.0)
     assert a["return"] == b["return"]
+
+
+@pytest.mark.parametrize("env_id", ["SDM/PitchTrack-v0", "SDM/AlphaTrack-v0"])
+def test_lqr_designed_on_quasi_steady_model_matches_the_quasi_steady_env(env_id):
+    # A design on the quasi-steady linearisation of an indicial env must be the design a quasi-steady env makes
+    # at the same trim: both trims are Newton-converged (residual 1e-10) on the same steady coefficients, so the
+    # gains agree to the trim's accuracy (rtol 1e-6 allows the finite-difference Jacobians of the linearisation).
+    import gymnasium as gym
+    import numpy as np
+
+    from sdm_env.controllers import LQRController
+    from sdm_env.dynamics.core import N_RIGID
+
+    gains = {}
+    for aero, design in (("indicial", "quasi_steady"), ("quasi_steady", None)):
+        env = gym.make(env_id, mach=0.4, aero_model=aero)
+        obs, info = env.reset(seed=3)
+        c = LQRController(design_model=design)
+        c.reset(env, obs, info)
+        gains[aero] = np.asarray(c.K, dtype=float)
+        if aero == "indicial":
+            assert all(j < N_RIGID for j in (c._alpha.keep if c._alpha is not None else c.keep))
+            c.act(env, obs, info)  # flies on the indicial state without the lag states
+        env.close()
+    np.testing.assert_allclose(gains["indicial"], gains["quasi_steady"], rtol=1e-6, atol=1e-9)
+
+
+def test_lqr_design_model_errors():
+    import gymnasium as gym
+
+    from sdm_env.controllers import LQRController
+
+    with pytest.raises(ValueError, match="design_model"):
+        LQRController(design_model="unsteady")
+    env = gym.make("SDM/PitchTrack-v0", mach=0.4, aero_model="quasi_steady")
+    obs, info = env.reset(seed=0)
+    with pytest.raises(ValueError, match="aero_model='indicial'"):
+        env.unwrapped.linearisation("indicial")
+    with pytest.raises(ValueError, match="'indicial' needs an environment"):
+        LQRController(design_model="indicial").reset(env, obs, info)
+    env.close()
