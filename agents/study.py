@@ -350,7 +350,7 @@ def curves_figure(path: Path, curves_file: Path = CURVES_FILE) -> dict:
             walls[name] = float(np.median(list(d["wall_time_s"].values())))
             for i, key in enumerate(("return", "rms_error")):
                 y = np.array([s[key] for s in d["per_seed"].values()], dtype=float)
-                label = f"trained on {aero.replace('_', '-')} ({y.shape[0]} seeds)"
+                label = f"trained on {aero.replace('_', '-')} ({y.shape[0]} seed{'s' if y.shape[0] > 1 else ''})"
                 ax[i, j].plot(steps, np.nanmean(y, axis=0), color=color, lw=1.5, label=label)
                 ax[i, j].fill_between(steps, np.nanmin(y, axis=0), np.nanmax(y, axis=0), color=color, alpha=0.2)
         ax[0, j].set_title(TASKS[task].env_id)
