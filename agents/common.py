@@ -37,6 +37,7 @@ SCRIPT_KEYS = {
     "policy": "SB3 policy name, e.g. MlpPolicy",
     "normalize": "VecNormalize: false, true, or a mapping of VecNormalize arguments (norm_obs, norm_reward, ...)",
     "vec_env": "'dummy' (SB3 DummyVecEnv over gym.make copies) or 'native' (the env's own vector entry point)",
+    "action_smoothness": "SAC/TD3 only: CAPS action-smoothness terms {temporal, spatial, sigma} (agents/smoothness.py)",
 }
 
 #: ``gym.make`` keywords that are not constructor arguments of the environment but are valid options.

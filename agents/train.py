@@ -34,6 +34,7 @@ from typing import Any
 if __package__ in (None, ""):  # run as a script: make the checkout importable (agents.*, sdm_env)
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from agents import smoothness
 from agents.common import (
     ALGOS,
     ConfigError,
@@ -127,6 +128,7 @@ def resolve_run(args: argparse.Namespace) -> dict[str, Any]:
     for key, value in overrides.items():  # YAML so that e.g. 1e-3 and [64, 64] read as numbers and lists
         hyperparams[key] = yaml.safe_load(value) if isinstance(value, str) else value
     algo_kwargs(args.algo, hyperparams, action_dim=1)  # names, schedules, activations checked before writing
+    smoothness.parse(hyperparams.get("action_smoothness"), args.algo)
     total = args.total_timesteps if args.total_timesteps is not None else hyperparams.get("n_timesteps")
     if total is None:
         raise ConfigError("give --total-timesteps: the hyperparameters have no n_timesteps")
@@ -178,6 +180,9 @@ def train(run: Mapping[str, Any], out_dir: Path, progress: bool = False, verbose
         )
     except TypeError as exc:  # a hyperparameter of the wrong type or shape
         raise ConfigError(f"{run['algo']} hyperparameters: {exc}") from None
+    smooth = smoothness.parse(run["hyperparams"].get("action_smoothness"), run["algo"])
+    if smooth is not None:
+        smoothness.attach(model, smooth)
     logger = configure(str(out_dir), ["csv"] + (["stdout"] if verbose else []))
     model.set_logger(logger)
     callback = _TqdmCallback.create(run["total_timesteps"]) if progress else None

@@ -3,6 +3,16 @@
 # Off-policy: one copy of the env (n_envs 1), one gradient step per env step. On 2 CPU cores SAC runs at
 # ~55-90 steps/s, so 50k steps (50 episodes) is 10-15 min; a replay buffer of 300k steps holds every step of
 # such a run. learning_starts 2000 = two random-action episodes before the first update.
+#
+# action_smoothness: the CAPS terms (Mysore et al., ICRA 2021; agents/smoothness.py) in the actor loss,
+# 1.0 * |mu(s_t) - mu(s_t+1)| + 0.5 * |mu(s) - mu(s + N(0, 0.05^2))|. Without them the deterministic policy
+# chatters: PitchTrack M 0.5, sdm-f16, 30k steps, seed 0, 20 evaluation episodes (seeds 1000-1019):
+#   plain SAC            RMS pitch error 0.518 deg, RMS elevator rate 27.8 deg/s, return 926.2
+#   with these terms     RMS pitch error 0.264 deg, RMS elevator rate 0.99 deg/s, return 982.3
+#   built-in PID         RMS pitch error 0.505 deg, RMS elevator rate 1.42 deg/s, return 944.0
+# (the task's reward unchanged). gSDE (use_sde with train_freq/gradient_steps 64) did not help at this length
+# (RMS error 2.0 deg, rate 25 deg/s); a 10x control-rate reward weight also works (0.29 deg, 0.90 deg/s) but
+# changes the task, so it is not the default. Measurements: agents/README.md.
 
 default:
   n_envs: 1
@@ -18,6 +28,7 @@ default:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
+  action_smoothness: {temporal: 1.0, spatial: 0.5, sigma: 0.05}
   policy_kwargs:
     net_arch: [256, 256]
 

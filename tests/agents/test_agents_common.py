@@ -8,6 +8,7 @@ pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("yaml")
 
+from agents import smoothness  # noqa: E402
 from agents.common import (  # noqa: E402
     ALGOS,
     ConfigError,
@@ -87,5 +88,6 @@ def test_shipped_hyperparameter_files_are_valid(algo, env_id):
     assert env_id in source["sections"], f"{algo}.yml has no section for {env_id}"
     check_hyperparam_names(algo, hp)
     kw = algo_kwargs(algo, hp, action_dim=2)
+    smoothness.parse(hp.get("action_smoothness"), algo)  # raises on a bad or misplaced setting
     assert 0.9 < kw["gamma"] < 1.0
     assert hp["n_timesteps"] > 0 and hp["n_envs"] >= 1
