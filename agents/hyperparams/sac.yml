@@ -9,10 +9,12 @@
 # chatters: PitchTrack M 0.5, sdm-f16, 30k steps, seed 0, 20 evaluation episodes (seeds 1000-1019):
 #   plain SAC            RMS pitch error 0.518 deg, RMS elevator rate 27.8 deg/s, return 926.2
 #   with these terms     RMS pitch error 0.264 deg, RMS elevator rate 0.99 deg/s, return 982.3
+#   same, seed 1         RMS pitch error 0.327 deg, RMS elevator rate 1.29 deg/s, return 974.1
 #   built-in PID         RMS pitch error 0.505 deg, RMS elevator rate 1.42 deg/s, return 944.0
-# (the task's reward unchanged). gSDE (use_sde with train_freq/gradient_steps 64) did not help at this length
-# (RMS error 2.0 deg, rate 25 deg/s); a 10x control-rate reward weight also works (0.29 deg, 0.90 deg/s) but
-# changes the task, so it is not the default. Measurements: agents/README.md.
+# (the task's reward unchanged; one setting of the weights tried, not tuned; the 50k default length below was
+# not measured with them). gSDE (use_sde, train_freq/gradient_steps 64) did not help at 30k steps (RMS error
+# 2.0 deg, rate 25 deg/s); a 10x control-rate reward weight also works (0.29 deg, 0.90 deg/s) but changes the
+# task, so it is not the default. Measurements: agents/README.md.
 
 default:
   n_envs: 1
