@@ -6,8 +6,8 @@ in both directions and half the default time step, at s = 0.5, 1, 2, 5, 10 chord
 |ΔC| / max(|C_fine|, floor) with floors 0.1 for C_L and 0.05 (wing) / 0.1 (SDM, whose moment is a
 near-cancellation of wing and tail) for C_m, per radian or per unit q̂; the criterion is 1 %.
 
-The refined runs take one to three minutes per configuration and Mach number on one core, hence the ``slow``
-marker.
+The refined run doubles the doublet-lattice boxes of the linear part as well as the vortex-lattice panels. The
+refined runs take one to three minutes per configuration and Mach number on one core, hence the ``slow`` marker.
 """
 
 import math
@@ -31,7 +31,11 @@ def _worst(cfg, mach):
     base = runs.FOMSettings()
     nc, ns = runs.DEFAULT_N_CHORD, 2 * runs.DEFAULT_N_CHORD  # the configurations' default main-surface counts
     coarse = runs.FOMSettings(s_end=10.5)
-    fine = runs.FOMSettings(n_chord=2 * nc, n_span=2 * ns, ds=base.ds / 2, s_end=10.5)
+    # "twice the panel counts" includes the doublet-lattice boxes of the linear part at M > 0: they are set apart
+    # from the vortex lattice's panels (FOMSettings.dlm_n_chord/dlm_n_span), and refining only the vortex lattice
+    # leaves the linear response of the two runs identical (measured: 0.00 % apart at alpha 0 for every s)
+    fine = runs.FOMSettings(n_chord=2 * nc, n_span=2 * ns, ds=base.ds / 2, s_end=10.5,
+                            dlm_n_chord=2 * base.dlm_n_chord, dlm_n_span=2 * base.dlm_n_span)
     floor = {"CL": 0.1, "Cm": 0.05 if cfg == "wing" else 0.1}
     inputs = ("alpha", "q", "elevator") if cfg == "sdm" else ("alpha", "q")
     worst = (0.0, None)
@@ -50,10 +54,11 @@ def _worst(cfg, mach):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "wing, default 12x24 / ds 1/12 against 24x48 / ds 1/24, worst points: alpha-step C_L 2.2 / 2.0 / 1.6 % at "
-    "s 0.5 (M 0.3 / 0.5 / 0.7) and 1.7 % at s 1 (M 0.5, 0.7); q-step C_L 3.1 / 3.9 / 5.1 % at s 0.5; C_m at "
-    "s <= 2 up to 0.09 /rad at M 0.7 (the compressible non-circulatory part); steady C_L within 0.1 %, steady "
-    "C_m and C_mq within 1.1 %. SDM measured only at M 0.5 (8x16 grids)"))
+    "measured with the doublet-lattice boxes refined too (default against 2x panels and boxes, ds/2), worst "
+    "points: wing C_L 0.9 / 2.3 / 1.1 % at s 0.5 (M 0.3 / 0.5 / 0.7), C_m 2.6 / 2.7 / 4.7 % at s <= 1, steady "
+    "C_m 1.0-1.3 %; SDM C_L 2.0 / 3.5 / 1.5 % at s 0.5, C_m 4.6 / 1.5 / 9.9 % at s 1-2 (M 0.7: the tail-downwash "
+    "dip of a near-cancelling moment, floor 0.1); the elevator step within 1.5 %; from s = 5 on and steady, C_L within "
+    "0.6 % and C_m within 1.4 %"))
 @pytest.mark.parametrize("mach", [0.3, 0.5, 0.7])
 @pytest.mark.parametrize("cfg", ["wing", "sdm"])
 def test_default_steps_within_one_percent_of_refined(cfg, mach):
