@@ -4,10 +4,10 @@ One command regenerates the study's tables and figures from the shipped policies
 
     python agents/study.py report --out docs/study                  # ~15 min on 2 cores (20 episodes per cell)
 
-and one retrains every policy of it first (PPO, three tasks, trained on the indicial model with three seeds and
-on the quasi-steady model with one; seed 0 is shipped)::
+and one retrains every policy of it first (PPO, three tasks, trained on the indicial and on the quasi-steady model
+with three seeds each; seed 0 of each is shipped, the further indicial seeds go to ``policies/seeds``)::
 
-    python agents/study.py train --runs runs/study                  # ~1 h on 2 cores
+    python agents/study.py train --runs runs/study --qs-seeds 0 1 2 # ~50 min on 2 cores
     python agents/study.py report --out docs/study
 
 What ``report`` measures, for every task, Mach number of the task's range and flown model (``indicial`` /
