@@ -51,7 +51,15 @@ from agents.common import (
     to_jsonable,
     versions,
 )
-from agents.evaluate import DEFAULT_EVAL_SEED, SB3Policy, make_eval_env, run_episodes
+from agents.evaluate import (
+    DEFAULT_EVAL_SEED,
+    SB3Policy,
+    episode_metrics,
+    make_eval_env,
+    rms_metric,
+    run_episodes,
+    termination_reason,
+)
 
 VEC_ENV_KINDS = ("dummy", "native")
 
@@ -120,9 +128,11 @@ class _CurveCallback:
                     ep = info.get("episode")
                     if ep is None:
                         continue
-                    m = info.get("episode_metrics", {})
-                    rms = next((v for k, v in m.items() if k.startswith("rms_error")), float("nan"))
-                    end = info.get("terminated_reason") or ("truncated" if info.get("TimeLimit.truncated") else "")
+                    m = episode_metrics(info)
+                    rms_key = rms_metric(m)
+                    rms = m[rms_key] if rms_key else float("nan")
+                    truncated = bool(info.get("TimeLimit.truncated", False))
+                    end = termination_reason(info, not truncated, truncated)
                     self._writer.writerow([self.num_timesteps, f"{ep['r']:.6g}", int(ep["l"]), f"{rms:.6g}",
                                            f"{m.get('rms_elevator_rate_deg_s', float('nan')):.6g}", end])
                 return True

@@ -36,19 +36,18 @@ controller designed without unsteady aerodynamics copes with it.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import scipy.linalg
 
 from sdm_env.controllers.base import Controller, action_from_elevator, action_from_throttle
-from sdm_env.dynamics.core import IDE, IH, IQ, ITH, ITHRUST, IU, IW, IX, N_RIGID, derivatives
+from sdm_env.dynamics.core import AERO_MODELS, IDE, IH, IQ, ITH, ITHRUST, IU, IW, IX, N_RIGID, derivatives
 from sdm_env.dynamics.trim import linearise
 
 __all__ = ["LQRController", "AlphaScheduledLQR", "pull_up_point", "DESIGN_MODELS"]
 
-DESIGN_MODELS = (None, "indicial", "quasi_steady")
+DESIGN_MODELS = (None, *AERO_MODELS)
 
 
 def _check_design_model(design_model):
@@ -56,18 +55,6 @@ def _check_design_model(design_model):
         raise ValueError(f"design_model must be one of {DESIGN_MODELS} (None: the model the environment flies), "
                          f"got {design_model!r}")
     return design_model
-
-
-def _design_aircraft(env, design_model):
-    """The aircraft parameters of the design model and whether its ROM lags are dynamic states."""
-    p = env.params.aircraft
-    model = design_model or env.config.aero_model
-    if model == "indicial" and env.config.aero_model != "indicial":
-        raise ValueError("design_model='indicial' needs an environment with aero_model='indicial' (the quasi-steady "
-                         "environment has no lag dynamics to design on)")
-    if model != p.aero_model:
-        p = dataclasses.replace(p, aero_model=model)
-    return p, model == "indicial"
 
 
 class LQRController(Controller):
@@ -250,7 +237,7 @@ class AlphaScheduledLQR(Controller):
         x_trim = u.state
         a_trim = math.atan2(x_trim[IW], x_trim[IU])
         n_lag = p.aero.n_lag
-        aircraft, rom = _design_aircraft(u, self.design_model)
+        aircraft, rom = u.model_aircraft(self.design_model)
         lags = list(range(N_RIGID, N_RIGID + n_lag)) if rom else []
         self.keep = [IW, IQ, IDE] + lags
         margin = math.radians(1.0)

@@ -13,7 +13,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from sdm_env.dynamics.core import IDE, IH, ITH, ITHRUST, IU, IW, IX, N_RIGID
+from sdm_env.dynamics.core import AERO_MODELS, IDE, IH, ITH, ITHRUST, IU, IW, IX, N_RIGID
 from sdm_env.envs import functional as F
 from sdm_env.envs.config import TrackingConfig, make_config
 
@@ -206,31 +206,40 @@ class TrackingEnv(gym.Env):
         """Elevator position limit [rad] (action +-1 maps to +-this limit)."""
         return float(self.params.aircraft.actuator_limit)
 
+    def model_aircraft(self, aero_model: str | None = None):
+        """The aircraft parameters of ``aero_model`` (``None``: the model this environment flies, or
+        ``"indicial"`` / ``"quasi_steady"``) with this environment's database, and whether its ROM lag states
+        are dynamic (``True`` for the indicial model). ``"indicial"`` needs an environment that flies it."""
+        import dataclasses
+
+        model = self.config.aero_model if aero_model is None else aero_model
+        if model not in AERO_MODELS:
+            raise ValueError(f"aero_model must be None or one of {AERO_MODELS}, got {aero_model!r}")
+        if model == "indicial" and self.config.aero_model != "indicial":
+            raise ValueError("aero_model='indicial' needs an environment that flies the indicial model (the "
+                             "quasi-steady one has no lag dynamics)")
+        aircraft = self.params.aircraft
+        if model != aircraft.aero_model:
+            aircraft = dataclasses.replace(aircraft, aero_model=model)
+        return aircraft, model == "indicial"
+
     def linearisation(self, aero_model: str | None = None):
         """The linear model (:class:`sdm_env.dynamics.trim.LinearModel`) of the aircraft at the episode's trim,
         with ``dynamic_states``: the indices of the states that evolve (the ROM lag states are frozen with
         ``aero_model="quasi_steady"``).
 
         ``aero_model``: ``None`` (the model this environment flies) or ``"quasi_steady"``: the quasi-steady model at
-        the same trim, e.g. to design a controller without the unsteady aerodynamics and fly it on them."""
-        import dataclasses
-
+        the same trim, e.g. to design a controller without the unsteady aerodynamics and fly it on them
+        (:meth:`model_aircraft`)."""
         from sdm_env.dynamics.trim import linearise
 
         if self._state is None:
             raise RuntimeError("call reset() before linearisation()")
-        model = self.config.aero_model if aero_model is None else aero_model
-        if model not in ("indicial", "quasi_steady"):
-            raise ValueError(f"linearisation: aero_model must be None, 'indicial' or 'quasi_steady', got {aero_model!r}")
-        if model == "indicial" and self.config.aero_model != "indicial":
-            raise ValueError("linearisation: aero_model='indicial' needs an environment that flies the indicial model")
-        aircraft = self.params.aircraft
-        if model != aircraft.aero_model:
-            aircraft = dataclasses.replace(aircraft, aero_model=model)
+        aircraft, rom = self.model_aircraft(aero_model)
         x0 = self._trim_x.copy()
         ep = F.EP.unpack(self._state.ep[0])
         lin = linearise(x0, np.array([ep["elevator"], ep["throttle"]]), aircraft, self.params.aero.tables)
-        n_dyn = x0.size if model == "indicial" else N_RIGID
+        n_dyn = x0.size if rom else N_RIGID
         return lin, tuple(range(n_dyn))
 
 
