@@ -203,7 +203,7 @@ def evaluate_task(task: str, episodes: int, seed: int = DEFAULT_EVAL_SEED, machs
     policies = {name: load_model(policy_dir / policy_name(task, aero))[0]
                 for aero, name in (("indicial", "ppo"), ("quasi_steady", "ppo-qs"))}
     seed_policies = {f"ppo-{d.name.rsplit('-', 1)[1]}": load_model(d)[0]
-                     for d in sorted((policy_dir / "seeds").glob(f"{policy_name(task, 'indicial')}-s*"))}
+                     for d in sorted((policy_dir / SEED_DIR.name).glob(f"{policy_name(task, 'indicial')}-s*"))}
     out: dict[str, Any] = {}
     for flown in FLOWN:
         out[flown] = {}
