@@ -12,7 +12,13 @@ three finest grids it estimates the observed order p (h = 1/n) and the extrapola
 with p clipped to [0.5, 2]; ``default_err`` is |f(default) − f_0| / max(|f_0|, floor) (floor 0.1 for C_L,
 0.05 for the wing's C_m, 0.1 for the SDM's) at the default n = 12.
 
-    python scripts/convergence_study.py [--json] [--quick] [--mach 0.5 ...] [--config wing sdm]
+    python scripts/convergence_study.py [--json] [--quick] [--config wing sdm]
+
+This study is of the vortex lattice alone, i.e. M = 0. At M > 0 the responses at α_i = 0 are the linear
+doublet-lattice part (on its own boxes, independent of the vortex-lattice panels refined here) and the
+vortex-lattice increment is zero, so a study of the panels would show no change at all:
+``scripts/dlm_convergence.py`` studies the doublet-lattice boxes instead, and tests/fom/test_convergence.py
+(marked ``slow``) refines both together at α_i = 0 and 10°.
 """
 
 from __future__ import annotations
@@ -92,10 +98,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--quick", action="store_true", help="grids 6, 8, 12 and no harmonics (a smoke run)")
-    ap.add_argument("--mach", type=float, nargs="+", default=[0.0, 0.5])
+    ap.add_argument("--mach", type=float, nargs="+", default=[0.0],
+                    help="0 only (the vortex lattice); M > 0: see scripts/dlm_convergence.py")
     ap.add_argument("--config", nargs="+", default=["wing", "sdm"], choices=("wing", "sdm"))
     ap.add_argument("--no-harmonics", action="store_true")
     args = ap.parse_args(argv)
+    if any(m != 0.0 for m in args.mach):
+        ap.error("--mach: this study refines the vortex lattice, which carries no linear response at M > 0 "
+                 "(the doublet-lattice route does); use scripts/dlm_convergence.py for M > 0")
     grids = [6, 8, 12] if args.quick else [8, 12, 16, 24]
     res = [study(c, m, grids, not (args.quick or args.no_harmonics)) for c in args.config for m in args.mach]
     if args.json:

@@ -112,7 +112,7 @@ __all__ = [
 ]
 
 CONFIG_NAME = "sdm-f16"
-FORMULATION = "f16-tables+gk-polhamus+dlm-deficiency-1"  # bump when the physics changes
+FORMULATION = "f16-tables+gk-polhamus+dlm-deficiency-2"  # bump when the physics changes
 M0 = 0.2  # lowest design Mach: the tables' (low-speed) Mach of the calibration
 MACH_RANGE = (0.2, 0.7)
 ALPHA_RANGE_DEG = (-10.0, 30.0)
@@ -228,7 +228,7 @@ class MachRule:
 def _linear(mach: float) -> dlm_response.LinearModel:
     st = FOMSettings()
     cfg = resolve_configuration("sdm", st)
-    return dlm_response.linear_model(cfg, float(mach), st.dlm_n_chord, st.dlm_n_span, float(st.dlm_refine))
+    return dlm_response.linear_model(cfg, float(mach), st.dlm_n_chord, st.dlm_n_span, st.dlm_refine)
 
 
 @functools.lru_cache(maxsize=32)

@@ -111,8 +111,42 @@ class BoxGrid:
         return (f @ wq) * (self.y3 - self.y1)
 
 
+def _even(x: float) -> int:
+    return max(2, 2 * int(round(0.5 * x)))
+
+
+def family_counts(config: Configuration, n_chord: int, n_span: int) -> tuple | None:
+    """Box counts of the coarse grid of a Richardson family: per surface (chordwise count, spanwise counts per
+    planform segment), every count even and each segment uniform, so that grids refined by 1.5 and 2
+    (:func:`scale_counts`) are exactly similar to it, surface by surface and segment by segment.
+
+    The main surface gets ``n_chord`` and ``n_span`` boxes shared among its segments in proportion to their
+    lengths; the other surfaces keep their proportion to the main surface's counts (as in
+    ``Configuration.with_panels``). ``None`` when a segment would get fewer than two boxes (e.g. an outline
+    sampled at many stations): the family then falls back to the snapped stations of :func:`box_grid`, whose
+    refinements are similar only approximately.
+    """
+    main = config.surfaces[0]
+    rc, rs = n_chord / main.n_chord, n_span / main.n_span
+    out = []
+    for i, srf in enumerate(config.surfaces):
+        nc = int(n_chord) if i == 0 else _even(srf.n_chord * rc)
+        ns = float(n_span) if i == 0 else srf.n_span * rs
+        seg = np.diff(np.asarray(srf.y, float))
+        share = ns * seg / seg.sum()
+        if np.any(share < 1.5):
+            return None
+        out.append((nc, tuple(_even(x) for x in share)))
+    return tuple(out)
+
+
+def scale_counts(counts: tuple, ratio: float) -> tuple:
+    """``counts`` (from :func:`family_counts`) refined by ``ratio`` (exact for even counts and ratios 1.5, 2)."""
+    return tuple((int(round(nc * ratio)), tuple(int(round(n * ratio)) for n in segs)) for nc, segs in counts)
+
+
 def box_grid(config: Configuration, n_chord: int | None = None, n_span: int | None = None,
-             stations: str = "snapped") -> BoxGrid:
+             stations: str = "snapped", counts: tuple | None = None) -> BoxGrid:
     """Uniform chordwise boxes on each surface of ``config``.
 
     Args:
@@ -121,7 +155,11 @@ def box_grid(config: Configuration, n_chord: int | None = None, n_span: int | No
         n_chord, n_span: box counts of the main surface (default: the configuration's panel counts).
         stations: ``"snapped"`` (the lattice's spanwise stations: uniform with a station on every planform
             break) or ``"uniform"`` (uniform stations, boxes may straddle a break).
+        counts: per surface (chordwise count, spanwise counts per planform segment), e.g. from
+            :func:`family_counts`: uniform boxes within each segment (overrides the other arguments' counts).
     """
+    if counts is not None and len(counts) != len(config.surfaces):
+        raise GeometryError(f"counts: one entry per surface ({len(config.surfaces)}) expected, got {len(counts)}")
     if n_chord is not None or n_span is not None:
         config = config.with_panels(n_chord, n_span)
     if stations not in ("snapped", "uniform"):
@@ -135,8 +173,15 @@ def box_grid(config: Configuration, n_chord: int | None = None, n_span: int | No
         nc = s.n_chord
         if s.y[0] != 0.0:
             raise GeometryError(f"surface {s.name!r}: the DLM half model needs surfaces rooted on the symmetry plane")
-        ys = (span_stations(s, "uniform") if stations == "snapped"
-              else np.linspace(s.y[0], s.y[-1], s.n_span + 1))
+        if counts is not None:
+            nc, segs = counts[isurf]
+            if len(segs) != len(s.y) - 1:
+                raise GeometryError(f"counts: surface {s.name!r} has {len(s.y) - 1} planform segments, "
+                                    f"got {len(segs)} spanwise counts")
+            ys = np.concatenate([[s.y[0]]] + [np.linspace(a, b, n + 1)[1:] for a, b, n in zip(s.y[:-1], s.y[1:], segs)])
+        else:
+            ys = (span_stations(s, "uniform") if stations == "snapped"
+                  else np.linspace(s.y[0], s.y[-1], s.n_span + 1))
         xi = np.linspace(0.0, 1.0, nc + 1)
         xle, ch = s.x_le_at(ys), s.chord_at(ys)
         xa = (xle[None, :] + xi[:, None] * ch[None, :]) / cb  # (nc+1, ns+1) corner x

@@ -15,16 +15,24 @@ Lomax 1968, Leishman 2006 ch. 8):
 * H(0) = the DLM's steady value (the vortex-lattice part of the DLM) — the late-time value;
 * H(0) + Σ_j A_j = H∞, the piston-theory value: a sudden normalwash w gives ΔC_p = (4/M) w/V on both
   faces (Lighthill 1953; Leishman 2006 Eq. 8.117), so H∞ = (4/M)·∫∫ w dA / S for C_L and
-  −(4/M)·∫∫ w (x − x_ref) dA / (S c̄) for C_m, integrated exactly over the planform.
+  −(4/M)·∫∫ w (x − x_ref) dA / (S c̄) for C_m, integrated exactly over the planform;
+* Σ_j A_j / b_j = H′(0), the DLM's low-frequency derivative dH/dp at p = 0, i.e. the α̇-type derivative and
+  the integral ∫₀^∞ (A(s) − H(0)) ds of the step response: Im H(k)/(2k) from DLM points at k = 0.0025 and
+  0.005, extrapolated linearly in k to k = 0 (Im H/(2k) has a k log k term, the p² log p of a finite wing's
+  low-frequency expansion, so the points sit close to k = 0: the extrapolation is within ≈ 0.002 of the value
+  at k = 0.00125). Without it the fit's slow roots are set by the points at k ≥ 0.05
+  together with the fast ones, and H′(0) came out up to 29 % off the DLM's own (SDM, M 0.7, q channel).
 
-The residues A_j are the least-squares fit of the DLM points with these two equality constraints (and a
+The residues A_j are the least-squares fit of the DLM points with these three equality constraints (and a
 small ridge, relative weight ``ridge``, that keeps poorly determined fast roots small). The step response
 is then exactly A(s) = H(0) + Σ_j A_j e^{−b_j s} (starts at the piston value, ends on the steady value),
 and the time-domain model is the Duhamel integral of it, advanced exactly for piecewise-linear inputs:
 x_j ← e^{−b_j h} x_j + (Δu/h)(1 − e^{−b_j h})/b_j, C = H(0) u + Σ A_j x_j.
 
-Grid convergence: the DLM converges first order in the box size (the spanwise tip); the linear model
-uses a first-order Richardson extrapolation of two proportionally refined box grids (docs/fom.md).
+Grid convergence: the DLM converges first order in the box size at low k (the spanwise tip), and the
+chordwise resolution of the wave adds a second-order term that dominates at k ≳ 1; the linear model
+extrapolates three proportionally refined box grids (ratios 1, 1.5, 2) to zero box size with both terms
+(Richardson, C(h) = C₀ + a h + b h²; docs/fom.md has the convergence study).
 """
 
 from __future__ import annotations
@@ -34,29 +42,61 @@ from functools import lru_cache
 
 import numpy as np
 
-from .dlm import DLM, box_grid
+from .dlm import DLM, box_grid, family_counts, scale_counts
 from .geometry import Configuration
 
-__all__ = ["CHANNELS", "K_FIT", "LinearModel", "RationalFit", "fit_rational", "linear_model"]
+__all__ = ["CHANNELS", "DEFAULT_REFINE", "K_FIT", "LinearModel", "RationalFit", "fit_rational", "linear_model",
+           "refine_ratios", "richardson"]
 
 CHANNELS = ("alpha", "q", "elevator", "elevator_rate")
 # reduced frequencies of the DLM points of the fit (k = ω c̄/(2V)); k = 0 is the steady constraint
 K_FIT = (0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0)
+# the two low frequencies of the derivative constraint H′(0) = lim Im H(k)/(2k)
+K_LOW = (0.0025, 0.005)
 # lag roots b_j [1/chord]: log-spaced from the slow circulatory lag to the fast acoustic pulse
 POLES = tuple(float(b) for b in np.geomspace(0.1, 20.0, 14))
+
+
+# ratios of the finer DLM grids of the Richardson sequence (8 x 16, 12 x 24, 16 x 32 boxes by default)
+DEFAULT_REFINE = (1.5, 2.0)
+
+
+def refine_ratios(refine) -> tuple[float, ...]:
+    """The finer grids' ratios as a sorted tuple (a number r > 1 → (r,); 1 or () → no finer grid)."""
+    vals = (refine,) if isinstance(refine, (int, float)) else tuple(refine)
+    out = []
+    for r in vals:
+        if not (isinstance(r, (int, float)) and np.isfinite(r) and r >= 1.0):
+            raise ValueError(f"DLM refinement ratios must be numbers >= 1, got {refine!r}")
+        if r > 1.0:
+            out.append(float(r))
+    if len(set(out)) != len(out):
+        raise ValueError(f"DLM refinement ratios must differ, got {refine!r}")
+    return tuple(sorted(out))
+
+
+def richardson(h, values) -> np.ndarray:
+    """Extrapolation to h = 0 of ``values`` (a sequence of equal-shape arrays at box sizes ``h``) with the
+    polynomial of degree len(h) − 1 through them: Σ_i w_i v_i with Lagrange weights at 0."""
+    h = np.asarray(h, float)
+    if h.size == 1:
+        return np.asarray(values[0])
+    w = np.array([np.prod([-h[j] / (h[i] - h[j]) for j in range(h.size) if j != i]) for i in range(h.size)])
+    return sum(wi * np.asarray(v) for wi, v in zip(w, values))
 
 
 @dataclass(frozen=True)
 class RationalFit:
     """H(p) = h0 + Σ_j A_j p/(p + b_j) for the outputs (C_L, C_m): ``h0`` (2,), ``residues`` (2, m),
     ``poles`` (m,), ``h_inf`` (2,) = h0 + Σ A_j; ``misfit`` (2,): max |H_fit − H_DLM| / max|H_DLM| over
-    the fitted points."""
+    the fitted points; ``rate`` (2,) = Σ A_j/b_j = dH/dp at p = 0 (constrained when given to the fit)."""
 
     poles: np.ndarray
     h0: np.ndarray
     residues: np.ndarray
     h_inf: np.ndarray
     misfit: np.ndarray
+    rate: np.ndarray | None = None
 
     def transfer(self, k) -> np.ndarray:
         """(2, len(k)) complex transfer function at reduced frequencies k (p = 2ik)."""
@@ -71,12 +111,14 @@ class RationalFit:
 
 
 def fit_rational(k: np.ndarray, h: np.ndarray, h0: np.ndarray, h_inf: np.ndarray,
-                 poles=POLES, ridge: float = 1e-6) -> RationalFit:
+                 poles=POLES, ridge: float = 1e-6, rate: np.ndarray | None = None) -> RationalFit:
     """Constrained least-squares rational fit (module docstring).
 
     Args:
         k: reduced frequencies (n,) > 0; h: complex transfer values (2, n); h0: steady values (2,);
-        h_inf: piston-theory initial values (2,); poles: lag roots b_j > 0; ridge: relative Tikhonov weight.
+        h_inf: piston-theory initial values (2,); poles: lag roots b_j > 0; ridge: relative Tikhonov weight;
+        rate: low-frequency derivatives dH/dp at p = 0 (2,), a third equality constraint Σ A_j/b_j = rate
+        (None: not constrained).
     """
     k = np.asarray(k, float)
     b = np.asarray(poles, float)
@@ -90,18 +132,25 @@ def fit_rational(k: np.ndarray, h: np.ndarray, h0: np.ndarray, h_inf: np.ndarray
         M_ = np.vstack([basis.real, basis.imag]) / scale
         y = np.concatenate([(h[o] - h0[o]).real, (h[o] - h0[o]).imag]) / scale
         lam = ridge * float(np.linalg.norm(M_) ** 2) / m
-        # KKT system of min |M a − y|² + lam |a|² subject to Σ a = h_inf − h0
-        kkt = np.zeros((m + 1, m + 1))
+        # KKT system of min |M a − y|² + lam |a|² subject to Σ a = h_inf − h0 (and Σ a/b = rate)
+        cons = [np.ones(m)]
+        vals = [float(h_inf[o] - h0[o])]
+        if rate is not None:
+            cons.append(1.0 / b)
+            vals.append(float(rate[o]))
+        C = np.vstack(cons)
+        nc = C.shape[0]
+        kkt = np.zeros((m + nc, m + nc))
         kkt[:m, :m] = M_.T @ M_ + lam * np.eye(m)
-        kkt[:m, m] = 1.0
-        kkt[m, :m] = 1.0
-        rhs = np.concatenate([M_.T @ y, [float(h_inf[o] - h0[o])]])
+        kkt[:m, m:] = C.T
+        kkt[m:, :m] = C
+        rhs = np.concatenate([M_.T @ y, vals])
         a = np.linalg.solve(kkt, rhs)[:m]
         res[o] = a
         fit = h0[o] + basis @ a
         mis[o] = float(np.max(np.abs(fit - h[o]))) / scale
     return RationalFit(poles=b, h0=np.asarray(h0, float), residues=res, h_inf=np.asarray(h_inf, float),
-                       misfit=mis)
+                       misfit=mis, rate=(res / b[None, :]).sum(1))
 
 
 class LinearModel:
@@ -110,48 +159,56 @@ class LinearModel:
 
     Args:
         config: configuration; mach: 0 < M < 1; n_chord, n_span: boxes of the coarse DLM grid (the main
-        surface; others in proportion); refine: ratio of the finer grid of the Richardson pair (≤ 1: no
-        extrapolation, the coarse grid alone); k_fit: reduced frequencies of the fitted DLM points.
+        surface; others in proportion); refine: ratios of the finer grids (a number or a tuple of numbers
+        > 1; ``()`` or 1: no extrapolation, the coarse grid alone). With m finer grids the values are
+        extrapolated to zero box size with a polynomial of degree m in the box size h = 1/n_chord through
+        all m + 1 grids (m = 1: first-order Richardson; m = 2, the default: first and second order);
+        k_fit: reduced frequencies of the fitted DLM points.
     """
 
     def __init__(self, config: Configuration, mach: float, n_chord: int = 8, n_span: int = 16,
-                 refine: float = 1.5, k_fit=K_FIT) -> None:
+                 refine=DEFAULT_REFINE, k_fit=K_FIT) -> None:
         mach = float(mach)
         if not (0.0 < mach < 1.0):
             raise ValueError(f"the compressible linear model needs 0 < M < 1, got {mach}")
         self.config = config
         self.mach = mach
         self.k_fit = np.asarray(k_fit, float)
-        grids = [(n_chord, n_span)]
-        if refine > 1.0:
-            grids.append((round(refine * n_chord), round(refine * n_span)))
-        self.grids = tuple(grids)
+        ratios = refine_ratios(refine)
+        self.grids = ((n_chord, n_span),) + tuple((round(r * n_chord), round(r * n_span)) for r in ratios)
+        # the grids of the sequence are exactly similar (surface by surface, planform segment by segment) when the
+        # family's counts allow it; otherwise the snapped stations (approximately similar)
+        base = family_counts(config, n_chord, n_span)
+        self.counts = (None,) * len(self.grids) if base is None else tuple(
+            scale_counts(base, r) for r in (1.0, *ratios))
         self.has_tail = any(s.movable for s in config.surfaces)
         chans = [c for c in CHANNELS if self.has_tail or not c.startswith("elevator")]
         self.channels = tuple(chans)
         vals = []  # per grid: {channel: (2, 1 + n_k) complex}, k = 0 first
-        for nc, ns in self.grids:
-            g = box_grid(config, nc, ns)
+        for (nc, ns), counts in zip(self.grids, self.counts):
+            g = box_grid(config, nc, ns, counts=counts)
             d = DLM(g, mach)
             w = np.stack([self._pattern(d, c) for c in chans], axis=1)  # (n, n_ch)
-            out = np.zeros((len(chans), 2, 1 + self.k_fit.size), complex)
-            for i, kk in enumerate(np.concatenate([[0.0], self.k_fit])):
+            ks = np.concatenate([[0.0], self.k_fit, K_LOW])
+            out = np.zeros((len(chans), 2, ks.size), complex)
+            for i, kk in enumerate(ks):
                 cl, cm = d.loads(d.pressures(kk, w))
                 out[:, 0, i], out[:, 1, i] = cl, cm
             vals.append(out)
             self.grid = g  # finest grid (planform integrals are exact on any grid)
-        if len(vals) == 2:
-            h1 = 1.0 / self.grids[0][0]
-            h2 = 1.0 / self.grids[1][0]
-            data = vals[1] + (vals[1] - vals[0]) * h2 / (h1 - h2)  # first-order Richardson to zero box size
-        else:
-            data = vals[0]
-        self.data = data
+        nk = 1 + self.k_fit.size
+        # per grid of the sequence: (channel, output, k) values at k = 0, k_fit, K_LOW
+        self.grid_data = tuple(vals)
+        ext = richardson([1.0 / nc for nc, _ in self.grids], vals)
+        self.data = data = ext[:, :, :nk]  # k = 0 first, then k_fit
+        # H′(0): Im H(k)/(2k) at K_LOW, extrapolated linearly in k to 0
+        d1, d2 = (ext[:, :, nk + j].imag / (2.0 * K_LOW[j]) for j in (0, 1))
+        self.rates = (d1 * K_LOW[1] - d2 * K_LOW[0]) / (K_LOW[1] - K_LOW[0])  # (channel, output)
         self.fits: dict[str, RationalFit] = {}
         for i, c in enumerate(chans):
             h0 = data[i, :, 0].real
             hinf = self.piston(c)
-            self.fits[c] = fit_rational(self.k_fit, data[i, :, 1:], h0, hinf)
+            self.fits[c] = fit_rational(self.k_fit, data[i, :, 1:], h0, hinf, rate=self.rates[i])
 
     @staticmethod
     def _pattern(d: DLM, channel: str) -> np.ndarray:
@@ -243,6 +300,6 @@ class LinearModel:
 
 
 @lru_cache(maxsize=16)
-def linear_model(config: Configuration, mach: float, n_chord: int, n_span: int, refine: float) -> LinearModel:
+def linear_model(config: Configuration, mach: float, n_chord: int, n_span: int, refine=DEFAULT_REFINE) -> LinearModel:
     """Cached :class:`LinearModel`."""
     return LinearModel(config, mach, n_chord, n_span, refine)

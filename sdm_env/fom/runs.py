@@ -77,9 +77,10 @@ class FOMSettings:
         q_step: q̂ amplitude of the central difference that defines the per-unit q response.
         elevator_step: δe amplitude [rad] of the central difference for the elevator response.
         alpha_zero_step: α [rad] used for the secant when α_i = 0 (the linear limit).
-        dlm_n_chord, dlm_n_span: doublet-lattice boxes of the main surface (coarse grid of the pair) used
-            for the linear part at M > 0; dlm_refine: ratio of the finer grid (first-order Richardson
-            extrapolation to zero box size; 1: no extrapolation).
+        dlm_n_chord, dlm_n_span: doublet-lattice boxes of the main surface (coarsest grid of the Richardson sequence) used
+            for the linear part at M > 0; dlm_refine: ratios of the finer grids of the Richardson sequence
+            (default (1.5, 2): three grids, extrapolated to zero box size with first- and second-order
+            terms; a single ratio: first-order Richardson; 1 or (): no extrapolation).
     """
 
     n_chord: int | None = None
@@ -93,7 +94,7 @@ class FOMSettings:
     alpha_zero_step: float = 1e-5
     dlm_n_chord: int = 8
     dlm_n_span: int = 16
-    dlm_refine: float = 1.5
+    dlm_refine: tuple[float, ...] = dlm_response.DEFAULT_REFINE
 
     def __post_init__(self) -> None:
         if self.ds is None:
@@ -107,8 +108,10 @@ class FOMSettings:
             v = getattr(self, name)
             if v is not None and (int(v) != v or v < 1):
                 raise GeometryError(f"FOMSettings.{name} must be a positive integer, got {v!r}")
-        if not (isinstance(self.dlm_refine, (int, float)) and math.isfinite(self.dlm_refine) and self.dlm_refine >= 1.0):
-            raise ValueError(f"FOMSettings.dlm_refine must be a number >= 1, got {self.dlm_refine!r}")
+        try:
+            object.__setattr__(self, "dlm_refine", dlm_response.refine_ratios(self.dlm_refine))
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"FOMSettings.dlm_refine: {e}") from None
         if self.s_end < self.ds:
             raise ValueError(f"s_end ({self.s_end}) must be at least one time step ({self.ds})")
 
@@ -543,7 +546,7 @@ def resample(res: StepResult, s_out: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def _linear(m: Model, settings: FOMSettings) -> dlm_response.LinearModel:
     """The (cached) linear compressible model of the model's configuration (doublet-lattice route)."""
     return dlm_response.linear_model(m.config, m.mach, settings.dlm_n_chord, settings.dlm_n_span,
-                                     float(settings.dlm_refine))
+                                     settings.dlm_refine)
 
 
 def _uvlm_first_order(m: Model, h: float, alpha, qhat, delta, ddelta, x_rot) -> tuple[np.ndarray, np.ndarray]:
@@ -639,7 +642,7 @@ def route_name(mach: float, settings: FOMSettings | None = None) -> str:
     settings = settings or FOMSettings()
     if float(mach) == 0.0:
         return "uvlm (incompressible vortex lattice, apparent-mass impulse)"
-    ext = (f", Richardson x{settings.dlm_refine:g}" if settings.dlm_refine > 1.0 else "")
+    ext = (", Richardson x" + "/".join(f"{r:g}" for r in settings.dlm_refine) if settings.dlm_refine else "")
     return (f"dlm+uvlm: linear part from the doublet-lattice route ({settings.dlm_n_chord}x{settings.dlm_n_span} "
             f"boxes{ext}; rational fit with the piston start), nonlinear increment from the UVLM")
 

@@ -33,7 +33,7 @@ def tables():
 def linear():
     st = FOMSettings()
     cfg = configuration("sdm")
-    return {m: dlm_response.linear_model(cfg, m, st.dlm_n_chord, st.dlm_n_span, float(st.dlm_refine)) for m in (cal.M0, M1)}
+    return {m: dlm_response.linear_model(cfg, m, st.dlm_n_chord, st.dlm_n_span, st.dlm_refine) for m in (cal.M0, M1)}
 
 
 def _vortex(alpha):

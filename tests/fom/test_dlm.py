@@ -25,8 +25,8 @@ import pytest
 
 from sdm_env.aero.analytic import theodorsen_loads
 from sdm_env.fom import dlm, runs
-from sdm_env.fom.dlm_response import LinearModel, fit_rational
-from sdm_env.fom.geometry import rectangular, reference_wing, sdm
+from sdm_env.fom.dlm_response import LinearModel, fit_rational, refine_ratios, richardson
+from sdm_env.fom.geometry import elliptic, rectangular, reference_wing, sdm
 
 REF_FILE = Path(__file__).parent / "data" / "dlm_reference.json"
 
@@ -110,6 +110,86 @@ def test_rational_fit_recovers_a_known_transfer_function_and_keeps_its_constrain
     assert f.step([1e6])[0, 0] == pytest.approx(1.0, abs=1e-9)
     assert np.max(np.abs(st[0] - exact)) < 0.08
     assert np.max(np.abs(f.transfer(k)[0] - h)) < 0.08
+
+
+def test_rational_fit_keeps_the_low_frequency_derivative_constraint():
+    """With ``rate`` the fit also holds Σ A_j/b_j = dH/dp(0) exactly (the integral of the step response's
+    approach to its steady value); for the data of the test above it is 2/0.3 + 5/4."""
+    k = np.array([0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0])
+    p = 2j * k
+    h = 1.0 + 2.0 * p / (p + 0.3) + 5.0 * p / (p + 4.0)
+    rate = 2.0 / 0.3 + 5.0 / 4.0
+    f = fit_rational(k, np.vstack([h, h]), np.array([1.0, 1.0]), np.array([8.0, 8.0]), rate=np.array([rate, 0.0]))
+    assert f.rate[0] == pytest.approx(rate, abs=1e-9) and f.rate[1] == pytest.approx(0.0, abs=1e-9)
+    assert f.step([0.0])[0, 0] == pytest.approx(8.0, abs=1e-9)
+    s = np.linspace(0.0, 200.0, 200001)
+    st = f.step(s)[0] - 1.0
+    assert np.sum(0.5 * (st[1:] + st[:-1]) * np.diff(s)) == pytest.approx(rate, rel=1e-4)  # ∫ (A − A∞) ds
+    assert np.max(np.abs(f.transfer(k)[0] - h)) < 0.08
+    free = fit_rational(k, np.vstack([h, h]), np.array([1.0, 1.0]), np.array([8.0, 8.0]))
+    assert free.rate[0] != pytest.approx(rate, abs=1e-6)  # the constraint is what holds it
+
+
+def test_linear_model_rate_is_the_dlm_low_frequency_limit():
+    """The derivative constraint comes from DLM points at k = 0.0025 and 0.005 extrapolated linearly to k = 0.
+    At k = 0.00125 (outside the points used, nearer the limit) the DLM's own Im H/(2k) agrees with it within
+    1 % of the channel's largest |H′(0)|: Im H/(2k) has a k log k term, so the linear extrapolation overshoots
+    slightly (measured 0.6 % for the α channel's C_L, M 0.7), and the value at k = 0.00125 is itself short of the
+    limit by about as much."""
+    mach = 0.7
+    lin = LinearModel(reference_wing(), mach, n_chord=6, n_span=12, refine=())
+    d = dlm.DLM(dlm.box_grid(reference_wing(), 6, 12), mach)
+    w = np.stack([d.w_alpha(), d.w_q()], axis=1)
+    cl, cm = d.loads(d.pressures(0.00125, w))
+    for i in range(2):
+        est = np.array([cl[i].imag, cm[i].imag]) / (2 * 0.00125)
+        np.testing.assert_allclose(lin.fits[lin.channels[i]].rate, est, rtol=0, atol=1e-2 * np.abs(est).max())
+
+
+def test_richardson_extrapolation_is_exact_for_its_polynomial_degree():
+    """Two grids remove a first-order error exactly (the classical v₂ + (v₂ − v₁) h₂/(h₁ − h₂)), three grids
+    remove first- and second-order errors; a cubic term is left over (so the test can tell the orders)."""
+    h = [1 / 8, 1 / 12, 1 / 16]
+    c0, a, b, c = np.array([3.0 + 1j, -0.5]), 2.0, -7.0, 40.0
+    v = [c0 + a * x + b * x**2 for x in h]
+    assert np.allclose(richardson(h, v), c0, atol=1e-12)
+    v1 = [c0 + a * x for x in h[:2]]
+    assert np.allclose(richardson(h[:2], v1), v1[1] + (v1[1] - v1[0]) * h[1] / (h[0] - h[1]), atol=1e-12)
+    assert np.allclose(richardson(h[:2], v1), c0, atol=1e-12)
+    v3 = [c0 + a * x + b * x**2 + c * x**3 for x in h]
+    assert not np.allclose(richardson(h, v3), c0, atol=1e-4)
+    assert np.allclose(richardson(h[:1], v[:1]), v[0])
+
+
+def test_refinement_ratios_are_checked():
+    assert refine_ratios((2.0, 1.5)) == (1.5, 2.0)
+    assert refine_ratios(1.5) == (1.5,) and refine_ratios(1.0) == () and refine_ratios(()) == ()
+    for bad in (0.5, (1.5, 1.5), float("nan"), ("x",)):
+        with pytest.raises(ValueError, match="ratio"):
+            refine_ratios(bad)
+    with pytest.raises(ValueError, match="FOMSettings.dlm_refine"):
+        runs.FOMSettings(dlm_refine=(0.5,))
+
+
+def test_richardson_family_grids_are_exactly_similar():
+    """The default family of the SDM (8 x 16, 12 x 24, 16 x 32 boxes): every surface's chordwise count and every
+    planform segment's spanwise count scale by exactly 1.5 and 2, and the boxes are uniform within a segment, so
+    the box edges of each grid are the same fractions of each segment (what Richardson extrapolation assumes; the
+    former snapped stations moved one station onto the strake junction by a grid-dependent fraction of a box)."""
+    cfg = sdm()
+    base = dlm.family_counts(cfg, 8, 16)
+    assert base == ((8, (4, 12)), (4, (10,)))
+    grids = [dlm.box_grid(cfg, counts=dlm.scale_counts(base, r)) for r in (1.0, 1.5, 2.0)]
+    assert [g.shape for g in grids] == [((8, 16), (4, 10)), ((12, 24), (6, 15)), ((16, 32), (8, 20))]
+    wing = cfg.surfaces[0]
+    for g, r in zip(grids, (1.0, 1.5, 2.0)):
+        main = g.surface == 0
+        edges = np.unique(np.r_[g.y1[main], g.y3[main]]) * cfg.reference.cbar
+        assert np.any(np.isclose(edges, wing.y[1], rtol=0, atol=1e-12))  # a box edge on the strake junction
+        inner = edges[edges <= wing.y[1] + 1e-12]
+        np.testing.assert_allclose(np.diff(inner), wing.y[1] / (4 * r), rtol=1e-9)  # uniform within the segment
+    # planforms with many breaks (a sampled outline) fall back to the snapped stations
+    assert dlm.family_counts(elliptic(3.0), 8, 16) is None
 
 
 # ---------------------------------------------------------------------------------------------------------
