@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from sdm_env import _version
+from sdm_env.cachedir import cache_dir
 from sdm_env.aero import kernels as K
 from sdm_env.aero.expfit import ExpFit
 from sdm_env.aero.romtables import N_TABLES, PAIR_ORDER, FitSettings, FittedTables, check_tables, fit_tables
@@ -39,17 +40,6 @@ _LOG = logging.getLogger(__name__)
 #: Bump when the layout of the cache file or the meaning of its arrays changes.
 CACHE_FORMAT_VERSION = 2  # 2: the flow-state tables (GK_*) and their identification diagnostics (JSON)
 _FIT_MODULES = ("romtables", "romcache", "expfit", "indicial", "kriging", "flow_state")
-
-
-def cache_dir() -> Path:
-    """The on-disk cache folder: ``$SDM_ENV_CACHE_DIR``, else ``$XDG_CACHE_HOME/sdm-env``, else ``~/.cache/sdm-env``."""
-    d = os.environ.get("SDM_ENV_CACHE_DIR", "").strip()
-    if d:
-        return Path(d).expanduser()
-    x = os.environ.get("XDG_CACHE_HOME", "").strip()
-    if x:
-        return Path(x).expanduser() / "sdm-env"
-    return Path.home() / ".cache" / "sdm-env"
 
 
 @functools.lru_cache(maxsize=1)

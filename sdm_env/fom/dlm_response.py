@@ -37,11 +37,17 @@ extrapolates three proportionally refined box grids (ratios 1, 1.5, 2) to zero b
 
 from __future__ import annotations
 
+import hashlib
+import logging
+import os
+import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
+from ..cachedir import cache_dir
 from .dlm import DLM, box_grid, family_counts, scale_counts
 from .geometry import Configuration
 
@@ -56,6 +62,10 @@ K_LOW = (0.0025, 0.005)
 # lag roots b_j [1/chord]: log-spaced from the slow circulatory lag to the fast acoustic pulse
 POLES = tuple(float(b) for b in np.geomspace(0.1, 20.0, 14))
 
+
+_LOG = logging.getLogger(__name__)
+#: Bump when the meaning of the cached doublet-lattice values changes.
+DLM_CACHE_VERSION = 1
 
 # ratios of the finer DLM grids of the Richardson sequence (8 x 16, 12 x 24, 16 x 32 boxes by default)
 DEFAULT_REFINE = (1.5, 2.0)
@@ -153,6 +163,73 @@ def fit_rational(k: np.ndarray, h: np.ndarray, h0: np.ndarray, h_inf: np.ndarray
                        misfit=mis, rate=(res / b[None, :]).sum(1))
 
 
+def _pattern(d: DLM, channel: str) -> np.ndarray:
+    return {"alpha": d.w_alpha, "q": d.w_q, "elevator": d.w_elevator, "elevator_rate": d.w_elevator_rate}[channel]()
+
+
+def _compute_grid_values(g, mach: float, chans, ks) -> np.ndarray:
+    d = DLM(g, mach)
+    w = np.stack([_pattern(d, c) for c in chans], axis=1)  # (n, n_ch)
+    out = np.zeros((len(chans), 2, ks.size), complex)
+    for i, kk in enumerate(ks):
+        cl, cm = d.loads(d.pressures(kk, w))
+        out[:, 0, i], out[:, 1, i] = cl, cm
+    return out
+
+
+@lru_cache(maxsize=1)
+def _code_digest() -> str:
+    h = hashlib.sha256()
+    h.update(f"numpy {np.__version__} format {DLM_CACHE_VERSION}\n".encode())
+    for mod in ("dlm.py", "dlm_response.py"):
+        try:
+            h.update((Path(__file__).parent / mod).read_bytes())
+        except OSError:  # pragma: no cover - frozen installs
+            h.update(mod.encode())
+    return h.hexdigest()
+
+
+def _grid_key(g, mach: float, chans, ks) -> str:
+    h = hashlib.sha256(_code_digest().encode())
+    h.update(repr((float(mach), tuple(chans), g.shape, float(g.S), float(g.x_mac_le), float(g.x_ref))).encode())
+    for name in ("x1", "y1", "x3", "y3", "z", "chord", "area", "x_l", "x_j", "y_m", "xle1", "c1", "xle3", "c3",
+                 "surface", "tail", "hinge_x"):
+        h.update(np.ascontiguousarray(getattr(g, name), dtype=float).tobytes())
+    h.update(np.ascontiguousarray(ks, dtype=float).tobytes())
+    return h.hexdigest()
+
+
+def _grid_values(g, mach: float, chans, ks) -> np.ndarray:
+    """DLM values (channel, output, k) on box grid ``g``, from the on-disk cache when it holds them.
+
+    The doublet-lattice solutions are the costly part of the FOM at M > 0 (tens of seconds per grid and Mach
+    number); they are kept in ``<cache folder>/dlm/`` (:func:`sdm_env.cachedir.cache_dir`, i.e.
+    ``$SDM_ENV_CACHE_DIR``), one ``.npz`` per grid, Mach number and frequency set, named by a SHA-256 of the box
+    geometry, the inputs and the source of the DLM modules (a code change never meets a stale file). A file that
+    cannot be read or whose key or shape differs is ignored and rewritten; a folder that cannot be written only
+    costs the recomputation.
+    """
+    key = _grid_key(g, mach, chans, ks)
+    path = cache_dir() / "dlm" / f"{key[:32]}.npz"
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            vals = np.asarray(f["values"])
+            if str(f["key"]) == key and vals.shape == (len(chans), 2, ks.size) and np.all(np.isfinite(vals)):
+                return vals
+    except (OSError, KeyError, ValueError):
+        pass
+    vals = _compute_grid_values(g, mach, chans, ks)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, values=vals, key=np.array(key))
+        os.replace(tmp, path)
+    except OSError as e:  # read-only or full cache folder: keep going without it
+        _LOG.warning("could not write the doublet-lattice cache file %s: %s", path, e)
+    return vals
+
+
 class LinearModel:
     """Linear compressible model of a configuration at one Mach number (four channels, moments about
     the configuration's moment reference).
@@ -184,17 +261,11 @@ class LinearModel:
         self.has_tail = any(s.movable for s in config.surfaces)
         chans = [c for c in CHANNELS if self.has_tail or not c.startswith("elevator")]
         self.channels = tuple(chans)
-        vals = []  # per grid: {channel: (2, 1 + n_k) complex}, k = 0 first
+        vals = []  # per grid: (channel, output, k) complex, k = 0 first
+        ks = np.concatenate([[0.0], self.k_fit, K_LOW])
         for (nc, ns), counts in zip(self.grids, self.counts):
             g = box_grid(config, nc, ns, counts=counts)
-            d = DLM(g, mach)
-            w = np.stack([self._pattern(d, c) for c in chans], axis=1)  # (n, n_ch)
-            ks = np.concatenate([[0.0], self.k_fit, K_LOW])
-            out = np.zeros((len(chans), 2, ks.size), complex)
-            for i, kk in enumerate(ks):
-                cl, cm = d.loads(d.pressures(kk, w))
-                out[:, 0, i], out[:, 1, i] = cl, cm
-            vals.append(out)
+            vals.append(_grid_values(g, mach, chans, ks))
             self.grid = g  # finest grid (planform integrals are exact on any grid)
         nk = 1 + self.k_fit.size
         # per grid of the sequence: (channel, output, k) values at k = 0, k_fit, K_LOW
@@ -210,10 +281,6 @@ class LinearModel:
             hinf = self.piston(c)
             self.fits[c] = fit_rational(self.k_fit, data[i, :, 1:], h0, hinf, rate=self.rates[i])
 
-    @staticmethod
-    def _pattern(d: DLM, channel: str) -> np.ndarray:
-        return {"alpha": d.w_alpha, "q": d.w_q, "elevator": d.w_elevator,
-                "elevator_rate": d.w_elevator_rate}[channel]()
 
     def piston(self, channel: str) -> np.ndarray:
         """Piston-theory initial values (C_L, C_m) of a channel: ΔC_p = (4/M) w over the planform."""

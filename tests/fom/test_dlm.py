@@ -146,6 +146,36 @@ def test_linear_model_rate_is_the_dlm_low_frequency_limit():
         np.testing.assert_allclose(lin.fits[lin.channels[i]].rate, est, rtol=0, atol=1e-2 * np.abs(est).max())
 
 
+def test_doublet_lattice_solutions_are_cached_on_disk(tmp_path, monkeypatch):
+    """A second model of the same grids reads the solutions from ``$SDM_ENV_CACHE_DIR/dlm`` (the solver is not
+    called, and the values are identical); a damaged file is recomputed and rewritten."""
+    from sdm_env.fom import dlm_response as dr
+
+    monkeypatch.setenv("SDM_ENV_CACHE_DIR", str(tmp_path))
+    cfg = reference_wing()
+    a = LinearModel(cfg, 0.5, n_chord=4, n_span=8, refine=(1.5, 2.0))
+    files = sorted((tmp_path / "dlm").glob("*.npz"))
+    assert len(files) == 3  # one per grid of the family
+
+    def boom(*args, **kwargs):
+        raise AssertionError("the solver ran although the cache holds the values")
+
+    monkeypatch.setattr(dr, "_compute_grid_values", boom)
+    b = LinearModel(cfg, 0.5, n_chord=4, n_span=8, refine=(1.5, 2.0))
+    np.testing.assert_array_equal(a.data, b.data)
+    np.testing.assert_array_equal(a.rates, b.rates)
+    monkeypatch.undo()
+    monkeypatch.setenv("SDM_ENV_CACHE_DIR", str(tmp_path))
+    files[0].write_bytes(b"not an npz file")
+    c = LinearModel(cfg, 0.5, n_chord=4, n_span=8, refine=(1.5, 2.0))
+    np.testing.assert_allclose(c.data, a.data, rtol=1e-12)
+    with np.load(files[0]) as f:
+        assert f["values"].shape[0] == 2  # rewritten
+    # another Mach number is another file
+    LinearModel(cfg, 0.6, n_chord=4, n_span=8, refine=())
+    assert len(list((tmp_path / "dlm").glob("*.npz"))) == 4
+
+
 def test_richardson_extrapolation_is_exact_for_its_polynomial_degree():
     """Two grids remove a first-order error exactly (the classical v₂ + (v₂ − v₁) h₂/(h₁ − h₂)), three grids
     remove first- and second-order errors; a cubic term is left over (so the test can tell the orders)."""
