@@ -6,8 +6,10 @@ in both directions and half the default time step, at s = 0.5, 1, 2, 5, 10 chord
 |ΔC| / max(|C_fine|, floor) with floors 0.1 for C_L and 0.05 (wing) / 0.1 (SDM, whose moment is a
 near-cancellation of wing and tail) for C_m, per radian or per unit q̂; the criterion is 1 %.
 
-The refined run doubles the doublet-lattice boxes of the linear part as well as the vortex-lattice panels. The
-refined runs take one to three minutes per configuration and Mach number on one core, hence the ``slow`` marker.
+The refined run doubles the doublet-lattice boxes of the linear part as well as the vortex-lattice panels (its
+doublet-lattice family is 16 x 32, 24 x 48, 32 x 64 boxes). The refined runs take about 6 minutes (wing) to 12
+minutes (SDM) per Mach number on one core, hence the ``slow`` marker; scripts/dlm_convergence.py gives the
+doublet-lattice part alone (the responses at alpha_i = 0) with the former and present extrapolations.
 """
 
 import math

@@ -6,8 +6,8 @@ the complex first harmonics must agree within 2 % of |C_L| and 5 % of |C_m|. The
 its exponential fit of the database (measured relative fit errors: 0.4-0.7 % for the lift pairs, 2.8 % for the
 alpha-step pitching moment, whose acoustic spike and tail-wake dip are hardest to fit); the margins above those
 leave room for the FOM's own time discretisation, which differs between step and harmonic runs.
-Measured (pitch about 0.35 cbar, alpha0 = 0, 1 deg): k = 0.2, M = 0.3: C_L 0.15 %, C_m 1.6 %;
-M = 0.6: C_L 0.8 %, C_m 3.2 %.
+Measured (pitch about 0.35 cbar, alpha0 = 0, 1 deg): k = 0.2, M = 0.3: C_L 0.52 %, C_m 0.68 %;
+M = 0.6: C_L 0.50 %, C_m 0.39 %.
 """
 
 import math
