@@ -32,6 +32,7 @@ LAYER_OF = {
     "sdm_env._plot": "base",
     "sdm_env._layout": "base",
     "sdm_env._argtypes": "base",
+    "sdm_env._cachedir": "base",
     "sdm_env.aero": "aero",
     "sdm_env.fom": "fom",
     "sdm_env.dynamics": "dynamics",

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from sdm_env import _version
-from sdm_env.cachedir import cache_dir
+from sdm_env._cachedir import cache_dir
 from sdm_env.aero import kernels as K
 from sdm_env.aero.expfit import ExpFit
 from sdm_env.aero.romtables import N_TABLES, PAIR_ORDER, FitSettings, FittedTables, check_tables, fit_tables

@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cachedir import cache_dir
+from .._cachedir import cache_dir
 from .dlm import DLM, box_grid, family_counts, scale_counts
 from .geometry import Configuration
 
@@ -92,7 +92,7 @@ def richardson(h, values) -> np.ndarray:
     if h.size == 1:
         return np.asarray(values[0])
     w = np.array([np.prod([-h[j] / (h[i] - h[j]) for j in range(h.size) if j != i]) for i in range(h.size)])
-    return sum(wi * np.asarray(v) for wi, v in zip(w, values))
+    return np.tensordot(w, np.stack([np.asarray(v) for v in values]), axes=1)
 
 
 @dataclass(frozen=True)
@@ -203,7 +203,7 @@ def _grid_values(g, mach: float, chans, ks) -> np.ndarray:
     """DLM values (channel, output, k) on box grid ``g``, from the on-disk cache when it holds them.
 
     The doublet-lattice solutions are the costly part of the FOM at M > 0 (tens of seconds per grid and Mach
-    number); they are kept in ``<cache folder>/dlm/`` (:func:`sdm_env.cachedir.cache_dir`, i.e.
+    number); they are kept in ``<cache folder>/dlm/`` (:func:`sdm_env.aero.romcache.cache_dir`, i.e.
     ``$SDM_ENV_CACHE_DIR``), one ``.npz`` per grid, Mach number and frequency set, named by a SHA-256 of the box
     geometry, the inputs and the source of the DLM modules (a code change never meets a stale file). A file that
     cannot be read or whose key or shape differs is ignored and rewritten; a folder that cannot be written only

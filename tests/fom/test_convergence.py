@@ -54,15 +54,30 @@ def _worst(cfg, mach):
     return worst
 
 
+# Measured misses (20 Dec 2026, three-grid doublet-lattice family with the low-frequency constraint), worst
+# |dC| / max(|C|, floor) over the alpha, q (and elevator) steps at alpha_i 0 and 10 deg; see docs/fom.md. The wing
+# at M 0.3 meets the criterion (worst 0.84 %, the alpha-step C_m at 10 deg, steady) and is asserted plainly.
+_MISSES = {
+    ("wing", 0.5): "1.11 % (alpha-step C_m at alpha_i 10 deg, s 1: the vortex-lattice increment, first order, adds "
+                   "0.3-0.8 % to the linear part's 0.82 %)",
+    ("wing", 0.7): "5.18 % (alpha-step C_m at alpha_i 10 deg, s 0.5: the increment's incompressible onset); at "
+                   "alpha_i 0 2.02 % at s 0.5, inside the root chord's acoustic phase (s < 0.59)",
+    ("sdm", 0.3): "1.90 % (alpha-step C_m at alpha_i 10 deg, s 1; at alpha_i 0 1.65 % at s 2, the tail-downwash "
+                  "dip; from s 5 on within 0.53 %)",
+    ("sdm", 0.5): "1.77 % (alpha-step C_L at alpha_i 0, s 0.5; from s 1 on within 0.69 %)",
+    ("sdm", 0.7): "4.34 % (alpha-step C_m at alpha_i 0, s 2: the tail-downwash dip of a near-cancelling moment, "
+                  "0.0044 of a 1.5 swing; from s 5 on within 0.90 %)",
+}
+
+
+def _case(cfg, mach):
+    why = _MISSES.get((cfg, mach))
+    marks = [pytest.mark.xfail(strict=True, reason=f"measured {why}")] if why else []
+    return pytest.param(cfg, mach, marks=marks, id=f"{cfg}-{mach}")
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "measured with the doublet-lattice boxes refined too (default against 2x panels and boxes, ds/2), worst "
-    "points: wing C_L 0.9 / 2.3 / 1.1 % at s 0.5 (M 0.3 / 0.5 / 0.7), C_m 2.6 / 2.7 / 4.7 % at s <= 1, steady "
-    "C_m 1.0-1.3 %; SDM C_L 2.0 / 3.5 / 1.5 % at s 0.5, C_m 4.6 / 1.5 / 9.9 % at s 1-2 (M 0.7: the tail-downwash "
-    "dip of a near-cancelling moment, floor 0.1); the elevator step within 1.5 %; from s = 5 on and steady, C_L within "
-    "0.6 % and C_m within 1.4 %"))
-@pytest.mark.parametrize("mach", [0.3, 0.5, 0.7])
-@pytest.mark.parametrize("cfg", ["wing", "sdm"])
+@pytest.mark.parametrize(("cfg", "mach"), [_case(c, m) for c in ("wing", "sdm") for m in (0.3, 0.5, 0.7)])
 def test_default_steps_within_one_percent_of_refined(cfg, mach):
     err, where = _worst(cfg, mach)
     assert err <= TOL, (err, where)

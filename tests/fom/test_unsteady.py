@@ -45,8 +45,10 @@ def test_compressible_step_starts_at_piston_value():
     cfg = g.rectangular(12, n_chord=6, n_span=16)
     prev_peak, prev_final = math.inf, 0.0
     for mach in (0.3, 0.5, 0.7):
-        # compressible circulation develops more slowly (wake lag ∝ 1/β²): run 30 chords
-        r = runs.step(cfg, "alpha", mach, 0.0, runs.FOMSettings(s_end=30.0))
+        # compressible circulation develops more slowly (wake lag ∝ 1/β²): run 40 chords (with the fit's
+        # integral held to the doublet-lattice low-frequency derivative the slowest lag keeps 0.33 % at 30 chords,
+        # M 0.7; the former free fit settled sooner only because its slow residues were not pinned by anything)
+        r = runs.step(cfg, "alpha", mach, 0.0, runs.FOMSettings(s_end=40.0))
         peak = r.CL[0]
         assert peak == pytest.approx(4.0 / mach, rel=0.15)  # Leishman/Lomax: C_N(0+)/α = 4/M
         assert peak < prev_peak  # the initial peak falls with Mach ...
