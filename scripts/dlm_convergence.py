@@ -51,7 +51,8 @@ def raw_values(cfg: str, mach: float, bases, cache: Path | None) -> tuple[dict, 
     out = {}
     for b in bases:
         keys = [f"b{b}_g{round(r * b)}" for r in (1.0, *dr.DEFAULT_REFINE)]
-        if not all(k in data for k in keys):
+        nk = 1 + len(dr.K_FIT) + len(dr.K_LOW)
+        if not all(k in data and data[k].shape[-1] == nk for k in keys):  # missing, or from another frequency set
             t = time.perf_counter()
             lm = dr.LinearModel(CONFIGS[cfg](), mach, b, 2 * b, refine=dr.DEFAULT_REFINE)
             for k, v in zip(keys, lm.grid_data):
@@ -68,19 +69,12 @@ def raw_values(cfg: str, mach: float, bases, cache: Path | None) -> tuple[dict, 
     return out, data["piston"], tuple(str(c) for c in data["channels"])
 
 
-def steps(data: np.ndarray, piston: np.ndarray, channels) -> dict:
-    """Step responses (C_L, C_m at S_POINTS and steady) of the default rational fit of extrapolated values."""
-    k = np.asarray(dr.K_FIT)
-    out = {}
-    for i, c in enumerate(channels):
-        fit = dr.fit_rational(k, data[i][:, 1:], data[i][:, 0].real, piston[i])
-        out[c] = np.concatenate([fit.step(S_POINTS), fit.h0[:, None]], axis=1)
-    return out
-
-
-def scheme(raw: dict, b: int, ratios) -> np.ndarray:
+def steps(raw: dict, b: int, ratios, piston: np.ndarray, channels) -> dict:
+    """Step responses (C_L, C_m at S_POINTS and steady) of the family of base ``b`` refined by ``ratios``,
+    through the linear model's own extrapolation and constrained fit (:func:`dr.fit_grid_values`)."""
     ns = [b] + [round(r * b) for r in ratios]
-    return dr.richardson([1.0 / m for m in ns], [raw[(b, m)] for m in ns])
+    _, _, fits = dr.fit_grid_values([1.0 / m for m in ns], [raw[(b, m)] for m in ns], dr.K_FIT, piston)
+    return {c: np.concatenate([f.step(S_POINTS), f.h0[:, None]], axis=1) for c, f in zip(channels, fits)}
 
 
 def compare(a: dict, b: dict, floors, first: int = 0) -> tuple[float, str]:
@@ -108,7 +102,7 @@ def main(argv=None) -> int:
         if not (0.0 < mach < 1.0):
             ap.error(f"--mach must be in (0, 1), got {mach}")
         raw, piston, chans = raw_values(a.config, mach, a.bases, a.cache)
-        st = {f"E{len(r)} {b}": steps(scheme(raw, b, r), piston, chans) for b in a.bases for r in ((1.5,), (1.5, 2.0))}
+        st = {f"E{len(r)} {b}": steps(raw, b, r, piston, chans) for b in a.bases for r in ((1.5,), (1.5, 2.0))}
         print(f"\n### {a.config}, M = {mach:g}: worst |ΔC| / max(|C|, floor) over α, q (and δe) steps, "
               f"s = {', '.join(f'{s:g}' for s in S_POINTS)} and steady\n")
         print("| scheme | against | worst | where | worst from s = 1 | where |\n|---|---|---|---|---|---|")

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
-__all__ = ["cache_dir"]
+import numpy as np
+
+__all__ = ["atomic_savez", "cache_dir"]
 
 
 def cache_dir() -> Path:
@@ -17,3 +20,24 @@ def cache_dir() -> Path:
     if x:
         return Path(x).expanduser() / "sdm-env"
     return Path.home() / ".cache" / "sdm-env"
+
+
+def atomic_savez(path: Path, arrays: dict) -> None:
+    """Write ``arrays`` as ``path`` (numpy ``savez``) atomically: a temporary file in the same folder, flushed to
+    disk, then renamed over ``path``, so that concurrent readers and killed writers never leave a partial file.
+    Raises ``OSError`` (the temporary file is removed)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)  # atomic on POSIX and Windows
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise

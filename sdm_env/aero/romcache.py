@@ -21,15 +21,13 @@ import hashlib
 import importlib
 import json
 import logging
-import os
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from sdm_env import _version
-from sdm_env._cachedir import cache_dir
+from sdm_env._cachedir import atomic_savez, cache_dir
 from sdm_env.aero import kernels as K
 from sdm_env.aero.expfit import ExpFit
 from sdm_env.aero.romtables import N_TABLES, PAIR_ORDER, FitSettings, FittedTables, check_tables, fit_tables
@@ -150,26 +148,11 @@ def _load_cached(path: Path, key: str) -> FittedTables | None:
 
 
 def _store_cached(path: Path, key: str, fitted: FittedTables) -> None:
-    tmp = None
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **_to_npz(fitted, key))
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)  # atomic on POSIX and Windows
-        tmp = None
+        atomic_savez(path, _to_npz(fitted, key))
         _LOG.info("stored ROM cache file %s", path)
     except OSError as exc:
         _LOG.warning("could not write the ROM cache file %s (%s)", path, exc)
-    finally:
-        if tmp is not None:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
 
 
 def fitted_tables(db, settings: FitSettings, *, cache: bool = True) -> FittedTables:

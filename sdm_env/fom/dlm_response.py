@@ -39,20 +39,18 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import os
-import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from .._cachedir import cache_dir
+from .._cachedir import atomic_savez, cache_dir
 from .dlm import DLM, box_grid, family_counts, scale_counts
 from .geometry import Configuration
 
-__all__ = ["CHANNELS", "DEFAULT_REFINE", "K_FIT", "LinearModel", "RationalFit", "fit_rational", "linear_model",
-           "refine_ratios", "richardson"]
+__all__ = ["CHANNELS", "DEFAULT_REFINE", "K_FIT", "K_LOW", "LinearModel", "RationalFit", "fit_grid_values",
+           "fit_rational", "linear_model", "refine_ratios", "richardson"]
 
 CHANNELS = ("alpha", "q", "elevator", "elevator_rate")
 # reduced frequencies of the DLM points of the fit (k = ω c̄/(2V)); k = 0 is the steady constraint
@@ -220,14 +218,26 @@ def _grid_values(g, mach: float, chans, ks) -> np.ndarray:
         pass
     vals = _compute_grid_values(g, mach, chans, ks)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, values=vals, key=np.array(key))
-        os.replace(tmp, path)
+        atomic_savez(path, {"values": vals, "key": np.array(key)})
     except OSError as e:  # read-only or full cache folder: keep going without it
         _LOG.warning("could not write the doublet-lattice cache file %s: %s", path, e)
     return vals
+
+
+def fit_grid_values(h, vals, k_fit, pistons) -> tuple[np.ndarray, np.ndarray, list[RationalFit]]:
+    """From per-grid DLM values (each (channel, output, k) at k = 0, ``k_fit``, :data:`K_LOW`, on box sizes ``h``):
+    the values extrapolated to zero box size at k = 0 and ``k_fit`` (channel, output, 1 + n_k), the low-frequency
+    derivatives H′(0) (channel, output: Im H(k)/(2k) at K_LOW, extrapolated linearly in k to 0) and the rational
+    fit of each channel under its three constraints (``pistons``: the piston-theory values per channel)."""
+    k_fit = np.asarray(k_fit, float)
+    nk = 1 + k_fit.size
+    ext = richardson(h, vals)
+    d1, d2 = (ext[:, :, nk + j].imag / (2.0 * K_LOW[j]) for j in (0, 1))
+    rates = (d1 * K_LOW[1] - d2 * K_LOW[0]) / (K_LOW[1] - K_LOW[0])
+    data = ext[:, :, :nk]
+    fits = [fit_rational(k_fit, data[i, :, 1:], data[i, :, 0].real, pistons[i], rate=rates[i])
+            for i in range(data.shape[0])]
+    return data, rates, fits
 
 
 class LinearModel:
@@ -267,20 +277,11 @@ class LinearModel:
             g = box_grid(config, nc, ns, counts=counts)
             vals.append(_grid_values(g, mach, chans, ks))
             self.grid = g  # finest grid (planform integrals are exact on any grid)
-        nk = 1 + self.k_fit.size
         # per grid of the sequence: (channel, output, k) values at k = 0, k_fit, K_LOW
         self.grid_data = tuple(vals)
-        ext = richardson([1.0 / nc for nc, _ in self.grids], vals)
-        self.data = data = ext[:, :, :nk]  # k = 0 first, then k_fit
-        # H′(0): Im H(k)/(2k) at K_LOW, extrapolated linearly in k to 0
-        d1, d2 = (ext[:, :, nk + j].imag / (2.0 * K_LOW[j]) for j in (0, 1))
-        self.rates = (d1 * K_LOW[1] - d2 * K_LOW[0]) / (K_LOW[1] - K_LOW[0])  # (channel, output)
-        self.fits: dict[str, RationalFit] = {}
-        for i, c in enumerate(chans):
-            h0 = data[i, :, 0].real
-            hinf = self.piston(c)
-            self.fits[c] = fit_rational(self.k_fit, data[i, :, 1:], h0, hinf, rate=self.rates[i])
-
+        self.data, self.rates, fits = fit_grid_values([1.0 / nc for nc, _ in self.grids], vals, self.k_fit,
+                                                      [self.piston(c) for c in chans])
+        self.fits: dict[str, RationalFit] = dict(zip(chans, fits))
 
     def piston(self, channel: str) -> np.ndarray:
         """Piston-theory initial values (C_L, C_m) of a channel: ΔC_p = (4/M) w over the planform."""
