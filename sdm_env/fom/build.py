@@ -52,7 +52,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-FOM_FORMULATION = "dlm-rfa-linear+uvlm-flatwake-pg-polhamus-increment-5"  # bump when the physics changes (invalidates caches)
+FOM_FORMULATION = "dlm-rfa-linear+uvlm-flatwake-pg-polhamus-increment-6"  # bump when the physics changes (invalidates caches)
 CD0_DEFAULT = 0.020
 DEFAULT_OUTPUT = Path(__file__).resolve().parent.parent / "data" / "sdm_uvlm.npz"
 _PAIRS = (("CL", "alpha"), ("CL", "q"), ("CL", "elevator"), ("Cm", "alpha"), ("Cm", "q"), ("Cm", "elevator"))
@@ -123,7 +123,7 @@ def _small() -> Design:
         mach=(0.3, 0.6),
         holdout=((4.0, 0.45),),
         settings=FOMSettings(n_chord=4, n_span=6, ds=0.1, wake_length=6.0, s_end=20.0, dlm_n_chord=4,
-                             dlm_n_span=6, dlm_refine=1.0),
+                             dlm_n_span=6, dlm_refine=1.0, increment_refine=None),
         s_end=20.0,
         ds_out=0.05,
         drag_alpha_deg=(0.0, 5.0, 10.0, 20.0),

@@ -80,6 +80,13 @@ def _positive_float(value: str) -> float:
     return v
 
 
+def _nonnegative_float(value: str) -> float:
+    v = float(value)
+    if not (v >= 0) or not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {value}")
+    return v
+
+
 # Limits of `fom harmonic`, checked before any work: below k = 0.01 one cycle is > 300 chords of travel (minutes
 # and gigabytes of wake), above k = 2 a cycle is shorter than the wake resolution of the default time step; the
 # pivot range covers the moment references and pitch axes of the validation cases (-1 to 2 cbar from the MAC LE).
@@ -94,11 +101,15 @@ def _common(p: argparse.ArgumentParser) -> None:
                          "model with vortex-breakdown states (alpha -10..30 deg, M 0.2-0.7; docs/high_alpha.md)"))
     p.add_argument("--mach", type=_mach, required=True, help="Mach number, 0 < M < 1 (validated for 0.3-0.7)")
     p.add_argument("--n-chord", type=int_in("--n-chord", 1), default=None,
-                   help="chordwise panels of the main surface (default 12, uniform spacing; the tail of sdm gets 0.6 of them)")
+                   help="chordwise panels of the main surface (default 12, uniform spacing; the tail of sdm gets half of them)")
     p.add_argument("--n-span", type=int_in("--n-span", 1), default=None,
                    help="spanwise panels of the main half surface (default 24)")
     p.add_argument("--ds", type=_positive_float, default=None,
                    help="solver time step in chords, also the wake-row length (default 1/n_chord; sdm-f16: output step, default 0.01)")
+    p.add_argument("--increment-refine", type=_nonnegative_float, default=None,
+                   help=("ratio of the coarser companion grid of the Richardson extrapolation of the nonlinear "
+                         "increment at M > 0 (default 1.5: the increment from n_chord x n_span and from 2/3 of "
+                         "those counts at 1.5 ds; 0 or 1: no extrapolation)"))
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -184,21 +195,28 @@ def _settings(args, s_end: float | None = None):
         kw["ds"] = args.ds
     if s_end is not None:
         kw["s_end"] = s_end
+    if getattr(args, "increment_refine", None) is not None:
+        kw["increment_refine"] = args.increment_refine or None
     return FOMSettings(**kw)
 
 
 def _discretisation(args, settings) -> dict:
     """Panel counts and time step actually used (``n_chord``/``n_span`` of the main surface)."""
+    from .geometry import similar_companion
     from .runs import resolve_configuration
 
     cfg = resolve_configuration(args.config, settings)
     main = cfg.surfaces[0]
+    r = settings.increment_refine
+    applied = r if (r is not None and similar_companion(cfg, r) is not None) else None
     return {"n_chord": int(main.n_chord), "n_span": int(main.n_span), "ds": float(settings.ds),
-            "n_panels": int(cfg.n_panels)}
+            "n_panels": int(cfg.n_panels), "increment_refine": applied}
 
 
 def _disc_line(d: dict) -> str:
-    return f"  grid: {d['n_chord']} x {d['n_span']} panels (main surface), {d['n_panels']} in all; ds = {d['ds']:g}"
+    inc = (f"; nonlinear increment extrapolated with a companion grid of 1/{d['increment_refine']:g} the counts"
+           if d.get("increment_refine") else "")
+    return f"  grid: {d['n_chord']} x {d['n_span']} panels (main surface), {d['n_panels']} in all; ds = {d['ds']:g}{inc}"
 
 
 def _guard(fn):

@@ -325,7 +325,10 @@ def sdm(n_chord: int = 12, n_span: int = 24, chord_spacing: str = "uniform",
         span_spacing: str = "uniform") -> Configuration:
     """Strake + wing + all-moving horizontal tail at full F-16 scale (choices: module docstring).
 
-    ``n_chord``/``n_span`` are the strake-wing surface's counts; the tail gets 0.6 of them (at least 2).
+    ``n_chord``/``n_span`` are the strake-wing surface's counts; the tail gets half of them (at least 2), so
+    that the default 12 x 24 grid and its companions 8 x 16, 16 x 32 and 24 x 48 are exactly similar surface by
+    surface (the Richardson extrapolation of the nonlinear increment, ``FOMSettings.increment_refine``, needs
+    that; the former 0.6 share rounded the tail to 5 x 9, 7 x 14 and 14 x 28 panels).
     """
     ref = _f16_reference()
     b, S = F16.b, F16.S
@@ -350,8 +353,8 @@ def sdm(n_chord: int = 12, n_span: int = 24, chord_spacing: str = "uniform",
     x_qc = ref.x_ref + F16.tail_arm
     x_root_le = x_qc - 0.25 * mac_t - x_mac_le_rel
     tail = trapezoid("tail", bt, crt, lam_t * crt, F16.tail_sweep_le_deg, x_root_le=x_root_le,
-                     z=F16.tail_z_frac * F16.cbar, n_chord=max(2, int(round(0.6 * n_chord))),
-                     n_span=max(2, int(round(0.6 * n_span))), sharp_le=False, movable=True, hinge_x=x_qc)
+                     z=F16.tail_z_frac * F16.cbar, n_chord=max(2, int(round(0.5 * n_chord))),
+                     n_span=max(2, int(round(0.5 * n_span))), sharp_le=False, movable=True, hinge_x=x_qc)
     return Configuration("sdm", (wing, tail), ref, chord_spacing, span_spacing)
 
 
@@ -515,6 +518,32 @@ def span_stations(surface: Surface, spacing: str, tip_inset: float = 0.0) -> np.
         f = length / (length + tip_inset * (ys[-1] - ys[-2]))
         ys[jb:] = ys[jb] + f * seg
     return ys
+
+
+def lattice_counts(config: Configuration) -> tuple:
+    """Panel counts of ``config``'s lattice per surface: (chordwise count, spanwise counts per planform segment,
+    after the stations are snapped to the breakpoints). Two lattices are exactly similar when one's counts are
+    the other's times a common ratio."""
+    out = []
+    for s in config.surfaces:
+        ys = span_stations(s, config.span_spacing, config.tip_inset)
+        cuts = [0] + [int(np.argmin(np.abs(ys - yb))) for yb in s.y[1:-1]] + [ys.size - 1]
+        out.append((int(s.n_chord), tuple(int(n) for n in np.diff(cuts))))
+    return tuple(out)
+
+
+def similar_companion(config: Configuration, ratio: float) -> Configuration | None:
+    """``config`` with its main surface's panel counts divided by ``ratio`` (the other surfaces in proportion), when
+    that lattice is exactly similar to ``config``'s (:func:`lattice_counts` scaled by ``ratio``); else ``None``."""
+    main = config.surfaces[0]
+    nc, ns = main.n_chord / ratio, main.n_span / ratio
+    if abs(nc - round(nc)) > 1e-9 or abs(ns - round(ns)) > 1e-9 or round(nc) < 1 or round(ns) < 1:
+        return None
+    coarse = config.with_panels(int(round(nc)), int(round(ns)))
+    fine_c, coarse_c = lattice_counts(config), lattice_counts(coarse)
+    ok = all(abs(f[0] - ratio * c[0]) < 1e-9 and len(f[1]) == len(c[1])
+             and all(abs(a - ratio * b) < 1e-9 for a, b in zip(f[1], c[1])) for f, c in zip(fine_c, coarse_c))
+    return coarse if ok else None
 
 
 def build_lattice(config: Configuration) -> Lattice:

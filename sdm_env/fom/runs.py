@@ -13,7 +13,10 @@ the boundary condition (normalwash) and through the in-plane velocity cos α of 
   doublet-lattice route (:mod:`sdm_env.fom.dlm_response`: DLM frequency response → rational function with
   the piston-theory start and the DLM steady value), and the UVLM supplies only the nonlinear increment:
   C = C_lin,DLM + (C_UVLM − C_UVLM,lin), where C_UVLM,lin is the UVLM's first-order response to the same
-  inputs (:func:`_uvlm_increment`). At M = 0 the UVLM alone is used (with its apparent-mass impulse).
+  inputs. The increment converges at first order in the panel size (with the time step tied to it); by
+  default it is extrapolated to zero panel size from the run's grid and a companion grid with 2/3 of its
+  counts at 1.5 times its time step (Richardson, ``FOMSettings.increment_refine``). At M = 0 the UVLM alone
+  is used (with its apparent-mass impulse), on the run's grid only.
 * :func:`motion` — time-accurate response to prescribed α(s), q̂(s), δe(s); :func:`harmonic` — first
   harmonics of pitch or plunge oscillations.
 
@@ -28,13 +31,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 
 from . import dlm_response
-from .geometry import Configuration, GeometryError, build_lattice, configuration
+from .geometry import Configuration, GeometryError, build_lattice, configuration, lattice_counts, similar_companion
 from .solver import UVLM, SolverError, SolverSettings, suction_factor
 
 __all__ = [
@@ -43,6 +47,7 @@ __all__ = [
     "ALPHA_MAX_DEG",
     "INPUTS",
     "FOMSettings",
+    "IncrementExtrapolationWarning",
     "HarmonicResult",
     "MotionResult",
     "SteadyResult",
@@ -81,6 +86,11 @@ class FOMSettings:
             for the linear part at M > 0; dlm_refine: ratios of the finer grids of the Richardson sequence
             (default (1.5, 2): three grids, extrapolated to zero box size with first- and second-order
             terms; a single ratio: first-order Richardson; 1 or (): no extrapolation).
+        increment_refine: at M > 0, ratio r of the coarser companion grid of the first-order Richardson
+            extrapolation of the UVLM's nonlinear increment, (r·ΔC(h) − ΔC(r h)) / (r − 1): the companion has the
+            panel counts divided by r (which must give an exactly similar lattice, surface by surface and
+            planform segment by segment, else the run warns and uses its own grid) and r times the time step.
+            Default 1.5 (12 x 24 with 8 x 16); ``None`` (or 1): the run's grid only.
     """
 
     n_chord: int | None = None
@@ -95,6 +105,7 @@ class FOMSettings:
     dlm_n_chord: int = 8
     dlm_n_span: int = 16
     dlm_refine: tuple[float, ...] = dlm_response.DEFAULT_REFINE
+    increment_refine: float | None = 1.5
 
     def __post_init__(self) -> None:
         if self.ds is None:
@@ -112,6 +123,11 @@ class FOMSettings:
             object.__setattr__(self, "dlm_refine", dlm_response.refine_ratios(self.dlm_refine))
         except (TypeError, ValueError) as e:
             raise ValueError(f"FOMSettings.dlm_refine: {e}") from None
+        r = self.increment_refine
+        if r is not None:
+            if isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r) or r < 1.0:
+                raise ValueError(f"FOMSettings.increment_refine must be None or a ratio >= 1, got {r!r}")
+            object.__setattr__(self, "increment_refine", None if r == 1.0 else float(r))
         if self.s_end < self.ds:
             raise ValueError(f"s_end ({self.s_end}) must be at least one time step ({self.ds})")
 
@@ -167,6 +183,36 @@ def model(config: Configuration | str, mach: float, settings: FOMSettings | None
     settings = settings or FOMSettings()
     cfg = resolve_configuration(config, settings)
     return _model_cached(cfg, _check_mach(mach), settings.ds, settings.wake_length)
+
+
+class IncrementExtrapolationWarning(UserWarning):
+    """The nonlinear increment of a run at M > 0 is not extrapolated: its grid has no exactly similar companion."""
+
+
+def _companion(m: Model, settings: FOMSettings, ds: float) -> Model | None:
+    """The coarser companion of ``m`` for the Richardson extrapolation of the nonlinear increment: panel counts
+    divided by ``settings.increment_refine`` and time step ``ds`` times it; ``None`` at M = 0, when off, or when
+    the grid has no exactly similar companion (then with an :class:`IncrementExtrapolationWarning`)."""
+    r = settings.increment_refine
+    if r is None or m.mach == 0.0:
+        return None
+    cfg_c = similar_companion(m.config, r)
+    if cfg_c is None:
+        main = m.config.surfaces[0]
+        warnings.warn(
+            f"{m.config.name!r} at {main.n_chord} x {main.n_span} panels: the nonlinear increment is not "
+            f"extrapolated (FOMSettings.increment_refine = {r:g} needs the counts divided by {r:g} to give an "
+            f"exactly similar lattice, surface by surface and planform segment by segment; counts "
+            f"{lattice_counts(m.config)}); it converges at first order on this grid alone. Counts that allow "
+            "it: multiples of 3 for 1.5 (the default 12 x 24, or 24 x 48); increment_refine=None silences this",
+            IncrementExtrapolationWarning, stacklevel=3)
+        return None
+    return _model_cached(cfg_c, m.mach, ds * r, settings.wake_length)
+
+
+def _richardson(fine, coarse, ratio: float):
+    """First-order Richardson extrapolation to zero step of values on a grid and on one ``ratio`` times coarser."""
+    return (ratio * np.asarray(fine) - np.asarray(coarse)) / (ratio - 1.0)
 
 
 class Model:
@@ -326,6 +372,20 @@ def _steady_from_state(m: Model, alpha, qhat, delta, g, w):
     return cn[0], cx[0], cm[0]
 
 
+def _steady_increment(m: Model, alpha: float, qhat: float, delta: float, total=None) -> np.ndarray:
+    """The UVLM's steady nonlinear increment (C_L, C_m): its solution minus its first-order part (the solution at
+    ε × the inputs, divided by ε). ``total``: the UVLM's (C_L, C_m) at the inputs when already known."""
+    if total is None:
+        g, w = _steady_state(m, alpha, qhat, delta)
+        cn, cx, cm = (v.sum() for v in _steady_from_state(m, alpha, qhat, delta, g, w))
+        total = (cn * math.cos(alpha) - cx * math.sin(alpha), cm)
+    eps = 1e-7
+    g1, w1 = _steady_state(m, eps * alpha, eps * qhat, eps * delta)
+    cn1, cx1, cm1 = _steady_from_state(m, eps * alpha, eps * qhat, eps * delta, g1, w1)
+    first = ((cn1.sum() * math.cos(eps * alpha) - cx1.sum() * math.sin(eps * alpha)) / eps, cm1.sum() / eps)
+    return np.array([total[0] - first[0], total[1] - first[1]])
+
+
 def steady(config: Configuration | str, mach: float, alpha: float, qhat: float = 0.0, delta: float = 0.0,
            settings: FOMSettings | None = None) -> SteadyResult:
     """Steady solution at angle of attack ``alpha`` [rad], Mach ``mach``, pitch rate ``qhat``, δe ``delta``.
@@ -348,19 +408,19 @@ def steady(config: Configuration | str, mach: float, alpha: float, qhat: float =
     cd_sharp = float(np.sum(np.where(sharp, thrust * ca + n_v * sa, 0.0)))
     cl_pot = cl - float(np.sum(n_v)) * ca
     if m.mach > 0.0:
-        # linear part from the doublet-lattice route: replace the UVLM's first-order part by the DLM's
-        eps = 1e-7  # the UVLM's first-order response: its solution at ε × the inputs, divided by ε
-        g1, w1 = _steady_state(m, eps * alpha, eps * qhat, eps * delta)
-        cn1, cx1, cm1 = _steady_from_state(m, eps * alpha, eps * qhat, eps * delta, g1, w1)
+        # linear part from the doublet-lattice route plus the UVLM's nonlinear increment (extrapolated)
+        inc = _steady_increment(m, alpha, qhat, delta, (cl, cm))
+        mc = _companion(m, settings, settings.ds)
+        if mc is not None:
+            inc = _richardson(inc, _steady_increment(mc, alpha, qhat, delta), settings.increment_refine)
         lin = _linear(m, settings)
         lin_cl = lin.steady("alpha")[0] * alpha + lin.steady("q")[0] * qhat
         lin_cm = lin.steady("alpha")[1] * alpha + lin.steady("q")[1] * qhat
         if m.has_tail:
             lin_cl += lin.steady("elevator")[0] * delta
             lin_cm += lin.steady("elevator")[1] * delta
-        d_cl = lin_cl - (cn1.sum() * math.cos(eps * alpha) - cx1.sum() * math.sin(eps * alpha)) / eps
-        d_cm = lin_cm - cm1.sum() / eps
-        cl, cm, cl_pot, cn = cl + d_cl, cm + d_cm, cl_pot + d_cl, cn + d_cl * ca
+        d_cl = lin_cl + inc[0] - cl
+        cl, cm, cl_pot, cn = cl + d_cl, lin_cm + inc[1], cl_pot + d_cl, cn + d_cl * ca
     return SteadyResult(alpha=alpha, mach=m.mach, CL=float(cl), Cm=float(cm), CDi=cdi,
                         CD_inviscid=float(cdi + cd_sharp), CN=float(cn), CL_potential=float(cl_pot))
 
@@ -460,6 +520,26 @@ def _strip_response(m: Model, inp: str, alpha: float, nt: int, settings: FOMSett
     return (cn, cx, cm), imp, bcu, stl, alpha
 
 
+def _uvlm_totals(resp) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(C_L(s), C_m(s), steady C_L, steady C_m) of a :func:`_strip_response` result."""
+    (cn, cx, cm), _, _, (cn_s, cx_s, cm_s), a_eval = resp
+    ca, sa = math.cos(a_eval), math.sin(a_eval)
+    return (cn.sum(1) * ca - cx.sum(1) * sa, cm.sum(1), float(cn_s.sum() * ca - cx_s.sum() * sa),
+            float(cm_s.sum()))
+
+
+def _step_increment(m: Model, inp: str, alpha: float, nt: int, settings: FOMSettings, resp=None):
+    """The UVLM's nonlinear increment of a step at α_i = ``alpha`` ≠ 0 on ``m``'s grid: (ΔC_L(s), ΔC_m(s),
+    (steady ΔC_L, steady ΔC_m)), the response minus the UVLM's linear limit. ``resp``: the step's
+    :func:`_strip_response` when already computed."""
+    cl_u, cm_u, st_cl, st_cm = _uvlm_totals(resp or _strip_response(m, inp, alpha, nt, settings))
+    # the UVLM's linear limit: its step at α_i = 0 with vanishing difference steps (vortex lift, O(h²), then
+    # drops out of the central differences)
+    lim = dataclasses.replace(settings, q_step=1e-7, elevator_step=1e-7, alpha_zero_step=1e-7)
+    cl0, cm0, st_cl0, st_cm0 = _uvlm_totals(_strip_response(m, inp, 0.0, nt, lim))
+    return cl_u - cl0, cm_u - cm0, (st_cl - st_cl0, st_cm - st_cm0)
+
+
 def step(config: Configuration | str, inp: str, mach: float, alpha: float = 0.0,
          settings: FOMSettings | None = None, check_settled: bool = True) -> StepResult:
     """Indicial response to a step in ``inp`` ∈ {"alpha", "q", "elevator"} at α_i = ``alpha`` [rad], per unit input.
@@ -477,13 +557,12 @@ def step(config: Configuration | str, inp: str, mach: float, alpha: float = 0.0,
     m = model(config, mach, settings)
     nt = int(round(settings.s_end / settings.ds)) + 1
     s = np.arange(nt) * settings.ds
-    (cn, cx, cm), (imp_n, imp_m), dw, (cn_s, cx_s, cm_s), a_eval = _strip_response(m, inp, alpha, nt, settings)
-    ca, sa = math.cos(a_eval), math.sin(a_eval)
+    base = _strip_response(m, inp, alpha, nt, settings)
+    (cn, cx, cm), (imp_n, imp_m), dw, _, a_eval = base
+    ca = math.cos(a_eval)
     strips = {"CN": cn, "CX": cx, "Cm": cm}
-    cl_u = cn.sum(1) * ca - cx.sum(1) * sa
-    cm_u = cm.sum(1)
-    steady_cl = float(cn_s.sum() * ca - cx_s.sum() * sa)
-    steady_cm = float(cm_s.sum())
+    cl_u, cm_u, steady_cl, steady_cm = _uvlm_totals(base)
+    uvlm_steady = (steady_cl, steady_cm)
     extra = {}
     if m.mach > 0.0:
         # linear part from the doublet-lattice route, nonlinear increment from the UVLM
@@ -491,14 +570,16 @@ def step(config: Configuration | str, inp: str, mach: float, alpha: float = 0.0,
         cl_c, cm_c = lin.step(inp, s)
         st_l = lin.steady(inp)
         if alpha != 0.0:
-            # the UVLM's linear limit: its step at α_i = 0 with vanishing difference steps (vortex lift, O(h²),
-            # then drops out of the central differences)
-            lim = dataclasses.replace(settings, q_step=1e-7, elevator_step=1e-7, alpha_zero_step=1e-7)
-            (cn0, cx0, cm0), _, _, (cn0s, cx0s, cm0s), a0 = _strip_response(m, inp, 0.0, nt, lim)
-            c0, s0 = math.cos(a0), math.sin(a0)
-            d_cl = cl_u - (cn0.sum(1) * c0 - cx0.sum(1) * s0)
-            d_cm = cm_u - cm0.sum(1)
-            d_st = (steady_cl - float(cn0s.sum() * c0 - cx0s.sum() * s0), steady_cm - float(cm0s.sum()))
+            d_cl, d_cm, d_st = _step_increment(m, inp, alpha, nt, settings, base)
+            mc = _companion(m, settings, settings.ds)
+            if mc is not None:
+                r = settings.increment_refine
+                nt_c = int(round(settings.s_end / mc.ds)) + 1
+                s_c = np.arange(nt_c) * mc.ds
+                e_cl, e_cm, e_st = _step_increment(mc, inp, alpha, nt_c, settings)
+                d_cl = _richardson(d_cl, np.interp(s, s_c, e_cl), r)
+                d_cm = _richardson(d_cm, np.interp(s, s_c, e_cm), r)
+                d_st = tuple(float(v) for v in _richardson(d_st, e_st, r))
         else:
             d_cl = d_cm = np.zeros(nt)
             d_st = (0.0, 0.0)
@@ -514,7 +595,7 @@ def step(config: Configuration | str, inp: str, mach: float, alpha: float = 0.0,
         # the marching UVLM must have settled on its steady solution (at M > 0 the linear part is a sum of
         # exponentials that tends to its steady value exactly: the check is on the UVLM's own response)
         chk = ((("CL", CL, steady_cl), ("Cm", Cm, steady_cm)) if m.mach == 0.0 else
-               (("CL", cl_u, float(cn_s.sum() * ca - cx_s.sum() * sa)), ("Cm", cm_u, float(cm_s.sum()))))
+               (("CL", cl_u, uvlm_steady[0]), ("Cm", cm_u, uvlm_steady[1])))
         for name, arr, ref in chk:
             scale = max(abs(ref), 0.05 * float(np.max(np.abs(arr))), 1e-3)
             err = abs(arr[-1] - ref) / scale
@@ -586,6 +667,25 @@ class MotionResult:
     seconds: float
 
 
+def _uvlm_motion(m: Model, h: float, alpha, qhat, delta, ddelta, x_rot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The UVLM's (C_L, C_m, C_D) for input histories on a grid of step ``h`` = ``m.ds``, from the steady state of
+    the first sample."""
+    bc = m.bc(alpha, qhat, delta, ddelta, x_rot)
+    u_le = m.le_motion(alpha, qhat, delta, ddelta, x_rot)
+    g0, _ = m.uvlm.steady(bc[0])
+    g, w = m.uvlm.march(bc, gamma0=g0)
+    cn, cx, cm = m.strip_loads(g, np.gradient(g, h, axis=0), w, alpha, u_le, x_mom=x_rot)
+    CN, CX = cn.sum(1), cx.sum(1)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    return CN * ca - CX * sa, cm.sum(1), CN * sa + CX * ca
+
+
+def _motion_increment(m: Model, h: float, alpha, qhat, delta, ddelta, x_rot, cl, cm):
+    """The UVLM's nonlinear increment of a motion: its (C_L, C_m) minus its first-order response."""
+    cl1, cm1 = _uvlm_first_order(m, h, alpha, qhat, delta, ddelta, x_rot)
+    return cl - cl1, cm - cm1
+
+
 def motion(config: Configuration | str, mach: float, s: np.ndarray, alpha, qhat=None, delta=None,
            settings: FOMSettings | None = None, pivot: float | None = None,
            elevator_rate: bool = True) -> MotionResult:
@@ -611,28 +711,27 @@ def motion(config: Configuration | str, mach: float, s: np.ndarray, alpha, qhat=
         raise ValueError(f"|alpha| must stay <= {ALPHA_MAX_DEG} deg")
     st = dataclasses.replace(settings, ds=h)
     m = model(config, mach, st)
-    lat = m.lat
     cfg_ref = m.config.reference
-    x_rot = lat.x_ref if pivot is None else (cfg_ref.x_mac_le / cfg_ref.cbar + float(pivot))
+    x_rot = m.lat.x_ref if pivot is None else (cfg_ref.x_mac_le / cfg_ref.cbar + float(pivot))
     ddelta = np.gradient(delta, h) if (elevator_rate and m.has_tail) else None
-    bc = m.bc(alpha, qhat, delta, ddelta, x_rot)
-    u_le = m.le_motion(alpha, qhat, delta, ddelta, x_rot)
-    g0, _ = m.uvlm.steady(bc[0])
-    g, w = m.uvlm.march(bc, gamma0=g0)
-    dg = np.gradient(g, h, axis=0)
-    cn, cx, cm = m.strip_loads(g, dg, w, alpha, u_le, x_mom=x_rot)
-    CN = cn.sum(1)
-    CX = cx.sum(1)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    CL = CN * ca - CX * sa
-    CD = CN * sa + CX * ca
-    Cm = cm.sum(1)
+    CL, Cm, CD = _uvlm_motion(m, h, alpha, qhat, delta, ddelta, x_rot)
     if m.mach > 0.0:
-        # linear part from the doublet-lattice route plus the UVLM's nonlinear increment
+        # linear part from the doublet-lattice route plus the UVLM's nonlinear increment (extrapolated)
         cl_lin, cm_lin = _linear(m, settings).simulate(s, alpha, qhat, delta, ddelta, x_rot)
-        cl_u1, cm_u1 = _uvlm_first_order(m, h, alpha, qhat, delta, ddelta, x_rot)
-        CL = cl_lin + (CL - cl_u1)
-        Cm = cm_lin + (Cm - cm_u1)
+        d_cl, d_cm = _motion_increment(m, h, alpha, qhat, delta, ddelta, x_rot, CL, Cm)
+        mc = _companion(m, settings, h)
+        if mc is not None:
+            # the companion runs the same inputs on its coarser time grid (linear interpolation both ways)
+            r, hc = settings.increment_refine, mc.ds
+            s_c = s[0] + hc * np.arange(int(math.ceil((s[-1] - s[0]) / hc - 1e-9)) + 1)
+            a_c, q_c, d_c = (np.interp(s_c, s, v) for v in (alpha, qhat, delta))
+            dd_c = np.gradient(d_c, hc) if ddelta is not None else None
+            cl_c, cm_c, _ = _uvlm_motion(mc, hc, a_c, q_c, d_c, dd_c, x_rot)
+            e_cl, e_cm = _motion_increment(mc, hc, a_c, q_c, d_c, dd_c, x_rot, cl_c, cm_c)
+            d_cl = _richardson(d_cl, np.interp(s, s_c, e_cl), r)
+            d_cm = _richardson(d_cm, np.interp(s, s_c, e_cm), r)
+        CL = cl_lin + d_cl
+        Cm = cm_lin + d_cm
     return MotionResult(s=s, alpha=alpha, qhat=qhat, delta=delta, CL=CL, Cm=Cm, CD_inviscid=CD,
                         mach=m.mach, seconds=time.perf_counter() - t0)
 
@@ -643,8 +742,9 @@ def route_name(mach: float, settings: FOMSettings | None = None) -> str:
     if float(mach) == 0.0:
         return "uvlm (incompressible vortex lattice, apparent-mass impulse)"
     ext = (", Richardson x" + "/".join(f"{r:g}" for r in settings.dlm_refine) if settings.dlm_refine else "")
+    inc = (f", Richardson with a companion grid of 1/{settings.increment_refine:g} the panel counts" if settings.increment_refine else "")
     return (f"dlm+uvlm: linear part from the doublet-lattice route ({settings.dlm_n_chord}x{settings.dlm_n_span} "
-            f"boxes{ext}; rational fit with the piston start), nonlinear increment from the UVLM")
+            f"boxes{ext}; rational fit with the piston start), nonlinear increment from the UVLM{inc}")
 
 
 @dataclass(frozen=True)

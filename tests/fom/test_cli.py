@@ -142,10 +142,12 @@ def test_fom_json_states_the_discretisation(capsys):
     out = _json(capsys, ["fom", "steady", "--config", "wing", "--mach", "0.5", "--alpha-deg", "2", "--json"])
     assert (out["n_chord"], out["n_span"], out["n_panels"]) == (12, 24, 288)
     assert out["ds"] == pytest.approx(1.0 / 12.0)
+    assert out["increment_refine"] == 1.5  # the nonlinear increment is extrapolated with the 8 x 16 companion
     out = _json(capsys, ["fom", "step", "--config", "sdm", "--input", "alpha", "--mach", "0.5", "--n-chord", "6",
                          "--n-span", "10", "--ds", "0.1", "--s-end", "20", "--json"])
     assert (out["n_chord"], out["n_span"], out["ds"]) == (6, 10, 0.1)
-    assert out["n_panels"] == 6 * 10 + 4 * 6  # the tail gets 0.6 of the counts (rounded)
+    assert out["n_panels"] == 6 * 10 + 3 * 5  # the tail gets half of the counts
+    assert out["increment_refine"] is None  # 6 x 10 has no exactly similar companion at 1.5 (4 x 6.67)
     out = _json(capsys, ["fom", "harmonic", "--config", "wing", "--motion", "plunge", "--mach", "0.5", "--k", "0.3",
                          "--cycles", "1", "--json"])
     assert out["ds"] <= 1.0 / 12.0 + 1e-12 and (out["n_chord"], out["n_span"]) == (12, 24)

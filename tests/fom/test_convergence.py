@@ -54,19 +54,19 @@ def _worst(cfg, mach):
     return worst
 
 
-# Measured misses (20 Dec 2026, three-grid doublet-lattice family with the low-frequency constraint), worst
+# Measured misses (20 Dec 2026: three-grid doublet-lattice family with the low-frequency constraint, the nonlinear
+# increment extrapolated from 12 x 24 and 8 x 16, the SDM's tail at half the main counts), worst
 # |dC| / max(|C|, floor) over the alpha, q (and elevator) steps at alpha_i 0 and 10 deg; see docs/fom.md. The wing
-# at M 0.3 meets the criterion (worst 0.84 %, the alpha-step C_m at 10 deg, steady) and is asserted plainly.
+# at M 0.3 (worst 0.59 %) and M 0.5 (0.82 %) meets the criterion and is asserted plainly; from s 5 on and steady
+# every case is within 0.10 % (C_L) and 0.80 % (C_m).
 _MISSES = {
-    ("wing", 0.5): "1.11 % (alpha-step C_m at alpha_i 10 deg, s 1: the vortex-lattice increment, first order, adds "
-                   "0.3-0.8 % to the linear part's 0.82 %)",
-    ("wing", 0.7): "5.18 % (alpha-step C_m at alpha_i 10 deg, s 0.5: the increment's incompressible onset); at "
-                   "alpha_i 0 2.02 % at s 0.5, inside the root chord's acoustic phase (s < 0.59)",
-    ("sdm", 0.3): "1.90 % (alpha-step C_m at alpha_i 10 deg, s 1; at alpha_i 0 1.65 % at s 2, the tail-downwash "
-                  "dip; from s 5 on within 0.53 %)",
-    ("sdm", 0.5): "1.77 % (alpha-step C_L at alpha_i 0, s 0.5; from s 1 on within 0.69 %)",
-    ("sdm", 0.7): "4.34 % (alpha-step C_m at alpha_i 0, s 2: the tail-downwash dip of a near-cancelling moment, "
-                  "0.0044 of a 1.5 swing; from s 5 on within 0.90 %)",
+    ("wing", 0.7): "3.63 % (alpha-step C_m at alpha_i 10 deg, s 0.5; at alpha_i 0 2.02 %: s 0.5 is inside the root "
+                   "chord's acoustic phase, s < 0.59, set by the doublet-lattice data above the fitted k <= 2)",
+    ("sdm", 0.3): "2.24 % (alpha-step C_m at alpha_i 0, s 2: the tail-downwash dip of a near-cancelling moment, "
+                  "the linear part; from s 5 on within 0.41 %)",
+    ("sdm", 0.5): "1.76 % (alpha-step C_L at alpha_i 0, s 0.5, the linear part; from s 1 on within 0.80 %)",
+    ("sdm", 0.7): "5.03 % (alpha-step C_m at alpha_i 0, s 2: the tail-downwash dip of a near-cancelling moment, "
+                  "0.005 of a 1.5 swing; from s 5 on within 0.80 %)",
 }
 
 
@@ -81,6 +81,72 @@ def _case(cfg, mach):
 def test_default_steps_within_one_percent_of_refined(cfg, mach):
     err, where = _worst(cfg, mach)
     assert err <= TOL, (err, where)
+
+
+@pytest.mark.parametrize("cfg", ["wing", "sdm"])
+def test_extrapolated_increment_converges(cfg):
+    """At M > 0 the nonlinear increment (vortex lift, cos/sin alpha) is extrapolated from the run's grid and a
+    companion with 2/3 of its counts (FOMSettings.increment_refine). Steady loads at alpha 10 deg and their q and
+    elevator derivatives, default 12 x 24 against 24 x 48 (the same doublet-lattice part on both sides): the
+    reference is the model itself refined, as the convergence criterion asks. Measured: wing C_m 0.29602 /
+    0.29593 (0.03 %), without the extrapolation 0.29100 / 0.29347 (0.84 %), first order (0.28849 at 8 x 16).
+    The check is 0.15 % of max(|C|, 0.1) (a fifth of the criterion), and the plain grids must miss it, so the
+    test sees the extrapolation and not a converged increment."""
+    a = math.radians(10.0)
+
+    def loads(n, refine):
+        st = runs.FOMSettings(n_chord=n, n_span=2 * n, ds=0.5, dlm_refine=1.0, increment_refine=refine)
+        out = [runs.steady(cfg, 0.5, a, settings=st)]
+        out += [runs.steady(cfg, 0.5, a, qhat=h, settings=st) for h in (1e-3, -1e-3)]
+        if cfg == "sdm":
+            out += [runs.steady(cfg, 0.5, a, delta=h, settings=st) for h in (1e-3, -1e-3)]
+        v = [out[0].CL / a, out[0].Cm / a, (out[1].CL - out[2].CL) / 2e-3, (out[1].Cm - out[2].Cm) / 2e-3]
+        if cfg == "sdm":
+            v += [(out[3].CL - out[4].CL) / 2e-3, (out[3].Cm - out[4].Cm) / 2e-3]
+        return np.array(v)
+
+    ext = np.abs(loads(12, 1.5) - loads(24, 1.5)) / np.maximum(np.abs(loads(24, 1.5)), 0.1)
+    plain = np.abs(loads(12, None) - loads(24, None)) / np.maximum(np.abs(loads(24, None)), 0.1)
+    runs.clear_model_cache()
+    assert ext.max() < 1.5e-3, ext
+    assert plain.max() > 3e-3, plain  # the unextrapolated increment is first order: it moves by more
+
+
+def test_motion_and_steady_extrapolate_the_increment_alike():
+    """A motion held at its initial state (alpha 10 deg, q 0.01) stays on the steady solution: the time-accurate
+    path's companion run (its own time grid, inputs interpolated) extrapolates the increment exactly like
+    steady(); and the extrapolation matters there (the SDM's C_m moves by 0.00035 without it)."""
+    a, s = math.radians(10.0), np.arange(0.0, 3.0, 1.0 / 12.0)
+    mo = runs.motion("sdm", 0.5, s, a, qhat=0.01)
+    st = runs.steady("sdm", 0.5, a, qhat=0.01)
+    off = runs.steady("sdm", 0.5, a, qhat=0.01, settings=runs.FOMSettings(increment_refine=None))
+    np.testing.assert_allclose(mo.CL, st.CL, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(mo.Cm, st.Cm, rtol=0, atol=1e-9)
+    assert abs(st.Cm - off.Cm) > 2e-4 and abs(st.CL - off.CL) > 1e-3
+
+
+def test_increment_companion_must_be_similar():
+    """The companion grid of the increment's extrapolation must be exactly similar to the run's: the default
+    12 x 24 SDM and its 8 x 16 companion are (tail half the main counts); 10 x 20 has no companion at 1.5, and
+    a run on it warns and falls back to its own grid (the same loads as increment_refine=None)."""
+    import warnings
+
+    from sdm_env.fom.geometry import configuration, lattice_counts, similar_companion
+
+    fine, coarse = lattice_counts(configuration("sdm")), lattice_counts(configuration("sdm", 8, 16))
+    assert fine == tuple((int(1.5 * c), tuple(int(1.5 * n) for n in segs)) for c, segs in coarse)
+    assert similar_companion(configuration("sdm"), 1.5) == configuration("sdm", 8, 16)
+    assert similar_companion(configuration("wing", 10, 20), 1.5) is None
+    odd = runs.FOMSettings(n_chord=10, n_span=20)
+    with pytest.warns(runs.IncrementExtrapolationWarning, match="increment_refine"):
+        r = runs.steady("wing", 0.5, 0.1, settings=odd)
+    off = runs.steady("wing", 0.5, 0.1, settings=runs.FOMSettings(n_chord=10, n_span=20, increment_refine=None))
+    assert (r.CL, r.Cm) == (off.CL, off.Cm)
+    with warnings.catch_warnings():  # M = 0 has no increment (the UVLM alone): no warning on any grid
+        warnings.simplefilter("error")
+        runs.steady("wing", 0.0, 0.1, settings=odd)
+    with pytest.raises(ValueError, match="increment_refine"):
+        runs.FOMSettings(increment_refine=0.5)
 
 
 def test_steady_lift_slope_converges_in_the_span():

@@ -208,9 +208,9 @@ def test_richardson_family_grids_are_exactly_similar():
     former snapped stations moved one station onto the strake junction by a grid-dependent fraction of a box)."""
     cfg = sdm()
     base = dlm.family_counts(cfg, 8, 16)
-    assert base == ((8, (4, 12)), (4, (10,)))
+    assert base == ((8, (4, 12)), (4, (8,)))
     grids = [dlm.box_grid(cfg, counts=dlm.scale_counts(base, r)) for r in (1.0, 1.5, 2.0)]
-    assert [g.shape for g in grids] == [((8, 16), (4, 10)), ((12, 24), (6, 15)), ((16, 32), (8, 20))]
+    assert [g.shape for g in grids] == [((8, 16), (4, 8)), ((12, 24), (6, 12)), ((16, 32), (8, 16))]
     wing = cfg.surfaces[0]
     for g, r in zip(grids, (1.0, 1.5, 2.0)):
         main = g.surface == 0
