@@ -23,6 +23,12 @@ DEFAULT_X_CG = 0.35
 AERO_MODELS = ("indicial", "quasi_steady")
 
 
+def _default_database() -> str:
+    from sdm_env.aero.registry import DEFAULT_DATABASE
+
+    return DEFAULT_DATABASE
+
+
 def trim_report(mach: float, altitude: float, x_cg: float = DEFAULT_X_CG, database: str | None = None,
                 aero_model: str = "indicial") -> dict:
     """Trim at (``mach``, ``altitude`` [m]) and analyse the linear model; returns a JSON-serialisable dict.
@@ -168,7 +174,7 @@ def register(subparsers) -> None:
     p.add_argument("--x-cg", dest="x_cg", type=float, default=DEFAULT_X_CG,
                    help=f"centre of gravity [fraction of cbar] (default {DEFAULT_X_CG}, as the environments)")
     p.add_argument("--database", default=None, metavar="NAME_OR_PATH",
-                   help="aerodynamic database (default: the environments' default, sdm-uvlm)")
+                   help=f"aerodynamic database (default: the environments' default, {_default_database()})")
     p.add_argument("--aero-model", dest="aero_model", default="indicial", choices=list(AERO_MODELS))
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=main_trim)

@@ -148,13 +148,14 @@ def test_linearisation_predicts_small_response(aero):
 @pytest.mark.parametrize(("mach", "x_cg"), [
     pytest.param(0.5, 0.30, marks=pytest.mark.xfail(strict=True, reason=(
         "since the rebuild with the doublet-lattice linear part (C_m_alpha +0.046 instead of +0.012 about 0.35 "
-        "cbar at M 0.5) the short period at cg 0.30, M 0.5 is two real roots (-1.611, -1.093 1/s): nothing oscillatory to "
+        "cbar at M 0.5) the short period at cg 0.30, M 0.5 is two real roots (-1.589, -1.115 1/s): nothing oscillatory to "
         "identify; at cg 0.25 the two-mode fit residual exceeds the 1e-3 guard at M 0.5 and 0.7"))),
     pytest.param(0.3, 0.25, marks=pytest.mark.xfail(strict=True, reason=(
         "since the ROM's residue tables are kriged with the correlation of the step responses (a fix for the "
         "96-sample F-16 design) the identification error of sdm-uvlm at cg 0.25, M 0.3 was 5.50 % (4.9 % before); "
-        "with the three-grid doublet-lattice extrapolation it is 5.84 % (a heavily damped mode, -0.851 +- 0.521i 1/s), "
-        "against the 5 % asked"))),
+        "with the three-grid doublet-lattice extrapolation it was 5.84 %, and with the extrapolated nonlinear increment "
+        "and the tail at half the main counts it is 8.75 % (a heavily damped mode, -0.850 +- 0.532i 1/s), against the "
+        "5 % asked"))),
 ])
 def test_short_period_of_the_shipped_database_matches_doublet_identification(aero_shipped, mach, x_cg):
     # The same check on the environments' default (full-order-model) database. At cg 0.30 cbar it has an
