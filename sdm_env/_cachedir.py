@@ -1,14 +1,16 @@
-"""The package's on-disk cache folder (fitted ROM tables, doublet-lattice solutions)."""
+"""The package's on-disk cache folder (fitted ROM tables, doublet-lattice solutions) and its atomic file writer
+(also used for database files and ACMI recordings)."""
 
 from __future__ import annotations
 
 import os
 import tempfile
 from pathlib import Path
+from typing import BinaryIO, Callable
 
 import numpy as np
 
-__all__ = ["atomic_savez", "cache_dir"]
+__all__ = ["atomic_savez", "atomic_write", "cache_dir"]
 
 
 def cache_dir() -> Path:
@@ -22,15 +24,16 @@ def cache_dir() -> Path:
     return Path.home() / ".cache" / "sdm-env"
 
 
-def atomic_savez(path: Path, arrays: dict) -> None:
-    """Write ``arrays`` as ``path`` (numpy ``savez``) atomically: a temporary file in the same folder, flushed to
-    disk, then renamed over ``path``, so that concurrent readers and killed writers never leave a partial file.
-    Raises ``OSError`` (the temporary file is removed)."""
+def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> None:
+    """Write ``path`` atomically through ``write(binary file)``: a unique temporary file in the same folder, flushed
+    to disk, then renamed over ``path``, so that concurrent readers and writers (threads, processes, hosts on a
+    shared folder) and killed writers never leave a partial file. Raises ``OSError`` (the temporary file is
+    removed)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)
@@ -41,3 +44,8 @@ def atomic_savez(path: Path, arrays: dict) -> None:
         except OSError:
             pass
         raise
+
+
+def atomic_savez(path: Path, arrays: dict) -> None:
+    """Write ``arrays`` as ``path`` (numpy ``savez``, uncompressed) atomically (:func:`atomic_write`)."""
+    atomic_write(path, lambda f: np.savez(f, **arrays))

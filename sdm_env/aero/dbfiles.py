@@ -23,9 +23,7 @@ import csv
 import datetime as _dt
 import json
 import math
-import os
 import stat
-import tempfile
 import zipfile
 import zlib
 from collections.abc import Callable, Iterator, Mapping
@@ -35,6 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.lib import format as npy_format
 
+from sdm_env._cachedir import atomic_write
 from sdm_env.aero.dbspec import (
     FORMAT_NAME,
     FORMAT_VERSION,
@@ -284,25 +283,6 @@ def _fields_from_npz(data: dict[str, np.ndarray], meta: dict, src: str, stem: st
     }
 
 
-def _atomic_write(path: Path, write: Callable[[Any], None]) -> None:
-    """Write through ``write(binary file)`` into a unique temporary file beside ``path``, then rename it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)  # atomic on POSIX and Windows
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 def write_npz(path: str | Path, fields: Mapping[str, Any]) -> Path:
     """Write the fields of a validated database as a compressed ``.npz`` (float64 arrays + JSON metadata).
 
@@ -342,7 +322,7 @@ def write_npz(path: str | Path, fields: Mapping[str, Any]) -> Path:
         arrays["holdout_mach"] = np.asarray(holdout["mach"], dtype=np.float64)
         for pair in PAIRS:
             arrays[f"holdout_step__{pair_key(pair)}"] = np.asarray(holdout["steps"][pair], dtype=np.float64)
-    _atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
+    atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
     return path
 
 
@@ -626,7 +606,7 @@ def write_csv_folder(folder: str | Path, fields: Mapping[str, Any]) -> Path:
     elif (folder / "elevator.csv").is_file():
         (folder / "elevator.csv").unlink()  # a stale table would be read back as this database's
     for name, rows in files:
-        _atomic_write(folder / name, text_writer(rows))
+        atomic_write(folder / name, text_writer(rows))
     ref = {"name": fields["name"], **dict(fields["reference"]), "provenance": dict(fields["provenance"])}
-    _atomic_write(folder / "reference.json", lambda fh: fh.write(json.dumps(ref, indent=2).encode()))
+    atomic_write(folder / "reference.json", lambda fh: fh.write(json.dumps(ref, indent=2).encode()))
     return folder

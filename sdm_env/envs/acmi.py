@@ -24,12 +24,13 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-import os
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from sdm_env._cachedir import atomic_write
 
 __all__ = ["EARTH_RADIUS", "ACMIRecorder", "ground_track", "write_acmi"]
 
@@ -159,12 +160,8 @@ def write_acmi(path, times, x_downrange, altitude, pitch, *, alpha=None, mach=No
         if "airspeed" in cols:
             props.append(f"TAS={_num(cols['airspeed'][i], 2)}")
         lines.append(",".join(props))
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    text = ("\n".join(lines) + "\n").encode("utf-8")
+    atomic_write(path, lambda f: f.write(text))
     return path
 
 

@@ -28,12 +28,12 @@ import json
 import logging
 import math
 import os
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .._cachedir import atomic_savez
 from . import runs as _runs
 from .geometry import configuration
 from .runs import FOMSettings, steady, step
@@ -192,16 +192,6 @@ def _compute_static(d: Design, mach: float) -> dict[str, np.ndarray]:
     return {"CL0": np.array(r0.CL), "Cm0": np.array(r0.Cm), "CD": np.array(cd), "k_elev": np.array(k)}
 
 
-def _atomic_save(path: Path, arrays: dict) -> None:
-    # unique temporary name (several threads, processes or hosts may share a cache) and an atomic rename
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.{uuid.uuid4().hex[:12]}.tmp.npz")
-    try:
-        np.savez(tmp, **arrays)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def _expected_sample(d: Design) -> dict[str, tuple[int, ...]]:
     """Array names and shapes of one per-sample cache file (see :func:`_compute_sample`)."""
     n = d.s_grid().size
@@ -261,10 +251,10 @@ def _mach_task_inner(d: Design, mach: float, alphas: tuple[float, ...], cache: s
         if _read_cached(f, sample_shapes) is not None:
             cached += 1
             continue
-        _atomic_save(f, _compute_sample(d, a, mach))
+        atomic_savez(f, _compute_sample(d, a, mach))
         computed += 1
     if need_static and _read_cached(_mach_file(cache_p, mach), _expected_static(d)) is None:
-        _atomic_save(_mach_file(cache_p, mach), _compute_static(d, mach))
+        atomic_savez(_mach_file(cache_p, mach), _compute_static(d, mach))
     _runs.clear_model_cache()  # free this level's matrices
     return {"mach": mach, "computed": computed, "cached": cached}
 
